@@ -1,0 +1,31 @@
+# robur workspace: every target sets itself up from nothing (.venv, pinned
+# wheels, colcon build) and is incremental on a re-run.
+SHELL := /bin/bash
+.SHELLFLAGS := -eo pipefail -c
+ENV := . tools/env.sh
+PACKAGES_PATHS := robur_msgs robur_kinematics robur_control robur_hw_sim src
+TEST_PATHS := robur_kinematics/test robur_control/test robur_hw_sim/test src/robur_bringup/test test
+
+.PHONY: all setup build test demo bench clean
+
+all: build
+
+setup:
+	@tools/setup_venv.sh
+
+build: setup
+	@$(ENV) && colcon --log-base log build --base-paths $(PACKAGES_PATHS) \
+	  --metas colcon.meta --event-handlers console_cohesion- summary+ status- \
+	  | grep -v '^$$' || { echo "build failed: see log/latest_build"; exit 1; }
+
+test: build
+	@$(ENV) && pytest $(TEST_PATHS)
+
+demo: build
+	@$(ENV) && robur demo
+
+bench: build
+	@$(ENV) && for b in bench/bench_*.py; do echo "== $$b"; python "$$b"; done
+
+clean:
+	rm -rf build install log .venv .pytest_cache bench/out demo_out

@@ -1,0 +1,1 @@
+"""robur_hw_sim package."""

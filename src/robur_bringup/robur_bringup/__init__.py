@@ -1,0 +1,1 @@
+"""robur_bringup package."""

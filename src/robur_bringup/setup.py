@@ -1,0 +1,26 @@
+from glob import glob
+
+from setuptools import setup
+
+package_name = 'robur_bringup'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=[package_name],
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='robur developers',
+    maintainer_email='robur-dev@robur-project.org',
+    description='ROBUR system runner, MCAP recorder and robur CLI.',
+    license='Apache-2.0',
+    entry_points={'console_scripts': [
+        'recorder = robur_bringup.recorder_node:main',
+        'robur = robur_bringup.cli:main',
+    ]},
+)

@@ -1,0 +1,48 @@
+"""The workspace is a set of real ament packages: messages, executables, index."""
+import os
+import pathlib
+import re
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+PYTHON_PACKAGES = {
+    'robur_kinematics': ROOT / 'robur_kinematics',
+    'robur_control': ROOT / 'robur_control',
+    'robur_hw_sim': ROOT / 'robur_hw_sim',
+    'robur_bringup': ROOT / 'src' / 'robur_bringup',
+}
+ALL_PACKAGES = ['robur_msgs', *PYTHON_PACKAGES]
+
+
+def declared_executables(setup_py: pathlib.Path):
+    """Console scripts named in a package's setup.py (``name = module:func``)."""
+    text = setup_py.read_text()
+    block = re.search(r"'console_scripts':\s*\[(.*?)\]", text, re.S)
+    return re.findall(r"'([\w-]+)\s*=\s*[\w.]+:\w+'", block.group(1)) if block else []
+
+
+@pytest.mark.parametrize('package', ALL_PACKAGES)
+def test_package_is_in_the_ament_index(package):
+    from ament_index_python.packages import get_package_prefix, get_package_share_directory
+    prefix = pathlib.Path(get_package_prefix(package))
+    marker = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / package
+    assert marker.is_file(), f'no ament index marker at {marker}'
+    assert (pathlib.Path(get_package_share_directory(package)) / 'package.xml').is_file()
+
+
+@pytest.mark.parametrize('package', PYTHON_PACKAGES)
+def test_declared_executables_are_where_ros2_run_looks(package):
+    from ament_index_python.packages import get_package_prefix
+    lib = pathlib.Path(get_package_prefix(package)) / 'lib' / package
+    for name in declared_executables(PYTHON_PACKAGES[package] / 'setup.py'):
+        exe = lib / name
+        assert exe.is_file(), f'{package}: {name} not installed in {lib}'
+        assert os.access(exe, os.X_OK), f'{exe} is not executable'
+
+
+def test_the_expected_executables_are_declared():
+    found = {pkg: set(declared_executables(path / 'setup.py')) for pkg, path in PYTHON_PACKAGES.items()}
+    assert {'trajectory_generator', 'controller'} <= found['robur_control']
+    assert 'hw_sim' in found['robur_hw_sim']
+    assert {'recorder', 'robur'} <= found['robur_bringup']

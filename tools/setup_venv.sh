@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Create .venv when missing and install the pinned requirements into it.
+# A re-run with requirements.txt unchanged installs nothing (a stamp file
+# records the hash of what was installed).
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+venv="${ROBUR_VENV:-$root/.venv}"
+python="${PYTHON:-python3}"
+
+if [ ! -x "$venv/bin/python" ]; then
+  echo "setup: creating $venv"
+  "$python" -m venv "$venv"
+fi
+# colcon must never crawl the venv: the wheels ship package.xml files.
+touch "$venv/COLCON_IGNORE"
+
+stamp="$venv/.robur-requirements.sha256"
+want="$(sha256sum "$root/requirements.txt" | cut -d' ' -f1)"
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
+  echo "setup: requirements unchanged, nothing to install"
+else
+  echo "setup: installing pinned requirements (first run: about a minute)"
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/requirements.txt"
+  "$venv/bin/python" "$root/tools/fix_cmake_exports.py" "$venv"
+  echo "$want" > "$stamp"
+fi
+
+# A `robur` command in the venv's bin/ that runs the installed CLI in the workspace environment.
+cat > "$venv/bin/robur" <<WRAP
+#!/usr/bin/env bash
+. "$root/tools/env.sh"
+exec "$root/install/robur_bringup/lib/robur_bringup/robur" "\$@"
+WRAP
+chmod +x "$venv/bin/robur"
