@@ -14,7 +14,7 @@ setup:
 	@tools/setup_venv.sh
 
 build: setup
-	@$(ENV) && colcon --log-base log build --base-paths $(PACKAGES_PATHS) \
+	@$(ENV) && flock .build.lock colcon --log-base log build --base-paths $(PACKAGES_PATHS) \
 	  --metas colcon.meta --event-handlers console_cohesion- summary+ status- \
 	  | grep -v '^$$' || { echo "build failed: see log/latest_build"; exit 1; }
 
