@@ -20,7 +20,9 @@ if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
   echo "setup: requirements unchanged, nothing to install"
 else
   echo "setup: installing pinned requirements (first run: about a minute)"
-  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/requirements.txt"
+  # pip warns about this machine's extra (absent) index locations: noise, filtered.
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/requirements.txt" \
+    2> >(grep -v '^WARNING: Location' >&2)
   "$venv/bin/python" "$root/tools/fix_cmake_exports.py" "$venv"
   echo "$want" > "$stamp"
 fi
