@@ -1,0 +1,37 @@
+"""robur_kinematics: the exact kinematic model of the ROBUR flapping-wing mechanism.
+
+Pure numpy and ``math`` (no ROS): ``Geometry(a, b, L)`` and its methods implement
+Grand et al., "Flapping-wing mechanism for a bird-sized UAVs", eq (1)-(10), as
+corrected in DESIGN.md section 2. SI units and radians throughout.
+
+DEFAULT_GEOMETRY: a = 30 mm, b = 18 mm, L = 50 mm. The paper gives no dimensions;
+what follows from it is ratios:
+
+- Figure 5 fixes b/a through eq (7), sin θmax = (b/a) sin ϕ. Its amplitudes read
+  ≈ 8°, 15°, 22° at ϕ = 0.25, 0.5, 0.75 rad (±1°, a 5°-gridded plot), which b/a
+  between 0.55 (7.8°, 15.3°, 22.0°) and 0.6 (8.5°, 16.7°, 24.1°) reproduces.
+- Table 1, read peak-to-peak (see ``robur_kinematics.table1``), needs a dihedral
+  semi-amplitude of 32.5° at 16-20 m/s. b/a = 0.55 reaches at most 33.4°, at
+  ϕ = 78° where dθmax/dϕ has fallen to 0.14, so amplitude control through ϕ
+  (eq 8, 12) would have almost no authority left; b/a = 0.6 reaches 36.9° and
+  needs ϕ = 63.5° with dθmax/dϕ = 0.32. We take the top of the Figure 5 band,
+  b/a = 0.6, for that headroom, at the cost of amplitudes ≈ 10% above the
+  figure's reading.
+- L/b = 2.78 (≈ 2.8, the ratio at which DESIGN.md quotes the 4-13% second
+  harmonic): L > 2b keeps the root of eq (5) real for every ϕ, and 1 + Jϕ ≥
+  1 − b/a = 0.4 everywhere, so the workspace is the whole half-phase domain
+  |ϕ| ≤ π/2 (``DEFAULT_GEOMETRY.phi_max``, computed).
+- Scale: a 0.5 kg bird with a 0.5-1 m span has a shoulder box a few centimetres
+  wide; a 30 mm output link and 18 mm cranks fit between the two motor pairs
+  (four 100 g motors) and keep λ ≈ 50 ± 12 mm.
+"""
+from robur_kinematics.gears import incidence_from_rear, rear_for_incidence
+from robur_kinematics.geometry import Geometry, Margins
+from robur_kinematics.table1 import (PRESET_FREQUENCY, REGIMES, Regime, preset_semi_amplitude,
+                                     regime_for_speed, semi_amplitude_range)
+
+DEFAULT_GEOMETRY = Geometry(a=0.030, b=0.018, L=0.050)
+
+__all__ = ['DEFAULT_GEOMETRY', 'PRESET_FREQUENCY', 'REGIMES', 'Geometry', 'Margins', 'Regime',
+           'incidence_from_rear', 'preset_semi_amplitude', 'rear_for_incidence',
+           'regime_for_speed', 'semi_amplitude_range']

@@ -1,0 +1,329 @@
+"""Exact kinematics of one ROBUR parallel mechanism (Grand et al., section 3-4).
+
+Symbols follow the paper: crank length b, coupler L, output link a; crank angles
+α1 = α − ϕ, α2 = α + ϕ (α the mean input angle, ϕ the half-phase); λ the distance
+A3-A4 (eq 5), θ the flapping angle (eq 4), γ the coupler angle (eq 1). SI units
+(metres) and radians. Equations as corrected in DESIGN.md section 2: eq (2)'s sign
+typo, and eq (6)/(10)'s root factor, which here is 2b sin α sin ϕ / S with
+S = sqrt(L² − 4b² cos²α sin²ϕ), so that no cot α (and no division by sin α) appears.
+
+Every method takes floats or numpy arrays and broadcasts. The formulas are
+evaluated as written, without checking the workspace; ``check`` (or the margins)
+says whether a point is valid, ``Geometry`` itself refuses a mechanism whose valid
+workspace does not cover |ϕ| ≤ 45°, and the inverse maps (``from_motor_angles``,
+``phase_for_amplitude``) refuse unreachable requests instead of returning NaN.
+"""
+import math
+from collections import namedtuple
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robur_kinematics.workspace import phi_limit
+
+HALF_PI = 0.5 * math.pi
+# Chunk of the fused vector path: about twenty float64 work arrays stay in L2.
+_CHUNK = 2048
+_NEWTON_ITERATIONS = 60
+
+Margins = namedtuple('Margins', 'root reach monotonic')
+Margins.__doc__ = """Validity margins at a point, each > 0 where valid (DESIGN.md section 2).
+
+root: L − 2b|cos α sin ϕ| in metres (the square root of eq 5 is real);
+reach: 2a − |L − λ| in metres (eq 4's arcsine exists);
+monotonic: 1 + Jϕ (ϕ + θ increases with ϕ, so the motor-angle inverse is unique)."""
+
+
+def _value(x):
+    """A 0-d result as a numpy scalar (a float), arrays unchanged."""
+    return x[()] if isinstance(x, np.ndarray) and x.ndim == 0 else x
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Link lengths of one parallel mechanism, in metres, validated on construction.
+
+    a: output link (A3-A5), b: crank (A1-A3, A2-A4), L: coupler (Fig. 4).
+    Raises ValueError naming the violated condition and the numbers when the
+    lengths are not finite and positive, when b ≥ a (the motor-angle inverse is
+    then not monotone even at ϕ = 0), when L ≤ √2·b (the paper's existence
+    condition for eq 3 over |ϕ| ≤ 45°), or when 1 + Jϕ > 0 fails for some
+    |ϕ| ≤ 45°. ``phi_max`` is then the computed workspace limit (see
+    ``robur_kinematics.workspace``) and ``phi_max_limited_by`` the condition that
+    sets it.
+    """
+
+    a: float
+    b: float
+    L: float
+    phi_max: float = field(init=False, repr=False, compare=False)
+    phi_max_limited_by: str = field(init=False, repr=False, compare=False)
+    _k: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        a, b, L = (float(x) for x in (self.a, self.b, self.L))
+        if not all(math.isfinite(x) and x > 0.0 for x in (a, b, L)):
+            raise ValueError(f'Geometry: a, b and L must be finite and positive lengths in metres '
+                             f'(got a={a!r}, b={b!r}, L={L!r})')
+        if not b < a:
+            raise ValueError(f'Geometry: needs b < a (crank shorter than output link; otherwise '
+                             f'1 + Jϕ ≤ 0 at ϕ = 0 and the motor-angle inverse is not unique); '
+                             f'got b = {b:g} m, a = {a:g} m')
+        if not L > math.sqrt(2.0) * b:
+            raise ValueError(f'Geometry: needs L > √2·b (eq 3 real for |ϕ| ≤ 45°); got '
+                             f'L = {L:g} m, √2·b = {math.sqrt(2.0) * b:g} m')
+        for name, value in zip('abL', (a, b, L)):
+            object.__setattr__(self, name, value)
+        # Constants of the scalar fast path, in the order it unpacks them.
+        object.__setattr__(self, '_k', (L, L * L, 2.0 * b, 0.5 / a))
+        phi_max, limited_by = phi_limit(self.margins)
+        if phi_max < 0.25 * math.pi:
+            raise ValueError(f'Geometry: the workspace must cover |ϕ| ≤ 45°, but the {limited_by} '
+                             f'condition fails at |ϕ| = {math.degrees(phi_max):.2f}° '
+                             f'(a = {a:g}, b = {b:g}, L = {L:g} m, L/b = {L / b:.3f}; keep L '
+                             f'around 2-3 b)')
+        object.__setattr__(self, 'phi_max', phi_max)
+        object.__setattr__(self, 'phi_max_limited_by', limited_by)
+
+    # -- position ---------------------------------------------------------------
+
+    def _root(self, alpha, phi):
+        """S = sqrt(L² − 4b² cos²α sin²ϕ), the square root of eq (5)."""
+        u = 2.0 * self.b * np.sin(phi) * np.cos(alpha)
+        return np.sqrt(self.L * self.L - u * u)
+
+    def lambda_(self, alpha, phi):
+        """λ = S + 2b sin α sin ϕ (eq 5; eq 3 in α1, α2), metres."""
+        return _value(self._root(alpha, phi) + 2.0 * self.b * np.sin(alpha) * np.sin(phi))
+
+    def theta(self, alpha, phi):
+        """θ = asin((L − λ) / 2a), the flapping angle (eq 4), radians."""
+        return _value(np.arcsin((self.L - self.lambda_(alpha, phi)) * (0.5 / self.a)))
+
+    def gamma(self, alpha, phi):
+        """γ, the coupler angle of eq (1): L sin γ = 2b cos α sin ϕ, L cos γ = S."""
+        return _value(np.arctan2(2.0 * self.b * np.cos(alpha) * np.sin(phi),
+                                 self._root(alpha, phi)))
+
+    def motor_angles(self, alpha, phi):
+        """(u1, u2) = (α − π/2) ∓ (θ + ϕ), the J3/J4 joint angles (section 3)."""
+        half = self.theta(alpha, phi) + phi
+        return _value(alpha - HALF_PI - half), _value(alpha - HALF_PI + half)
+
+    def from_motor_angles(self, u1, u2):
+        """(α, ϕ) from the motor angles: α = (u1 + u2)/2 + π/2, ϕ + θ(α, ϕ) = (u2 − u1)/2.
+
+        The second equation is solved for ϕ in [−ϕmax, ϕmax] by Newton's method
+        kept inside a shrinking bracket (bisection when a step leaves it); ϕ + θ
+        increases monotonically in ϕ there (1 + Jϕ > 0), so the root is unique.
+        u1, u2 are continuous (unwrapped) angles. Raises ValueError if
+        (u2 − u1)/2 is outside the range ϕ + θ covers at that α.
+        """
+        u1, u2 = np.broadcast_arrays(np.asarray(u1, dtype=float), np.asarray(u2, dtype=float))
+        alpha = 0.5 * (u1 + u2) + HALF_PI
+        target = 0.5 * (u2 - u1)
+        lo = np.full(alpha.shape, -self.phi_max)
+        hi = np.full(alpha.shape, self.phi_max)
+        f_lo = lo + self.theta(alpha, lo) - target
+        f_hi = hi + self.theta(alpha, hi) - target
+        outside = ~((f_lo <= 1e-13) & (f_hi >= -1e-13))
+        if outside.any():
+            i = np.unravel_index(np.argmax(outside), alpha.shape)
+            raise ValueError(
+                f'from_motor_angles: (u2 − u1)/2 = {target[i]:.6g} rad is outside the range '
+                f'[{target[i] + f_lo[i]:.6g}, {target[i] + f_hi[i]:.6g}] rad that ϕ + θ covers at '
+                f'α = {alpha[i]:.6g} rad for |ϕ| ≤ ϕmax = {self.phi_max:.6g} rad')
+        phi = np.clip(target, lo, hi)
+        for _ in range(_NEWTON_ITERATIONS):
+            theta, _, j_phi = self.theta_jacobian(alpha, phi)
+            f = phi + theta - target
+            above = f > 0.0
+            hi = np.where(above, phi, hi)
+            lo = np.where(above, lo, phi)
+            step = np.where(f == 0.0, 0.0, f / (1.0 + j_phi))
+            new = phi - step
+            new = np.where((new >= lo) & (new <= hi), new, 0.5 * (lo + hi))
+            change = np.abs(new - phi).max(initial=0.0)
+            phi = new
+            if change <= 1e-15:
+                break
+        return _value(alpha), _value(phi)
+
+    # -- first derivatives ------------------------------------------------------
+
+    def dlambda(self, alpha, phi):
+        """(∂λ/∂α, ∂λ/∂ϕ) of eq (5), corrected eq (6):
+
+        ∂λ/∂α = 2b cos α sin ϕ (1 + 2b sin α sin ϕ / S),
+        ∂λ/∂ϕ = 2b cos ϕ (sin α − 2b cos²α sin ϕ / S).
+        """
+        b2 = 2.0 * self.b
+        s, c, sp, cp = np.sin(alpha), np.cos(alpha), np.sin(phi), np.cos(phi)
+        root = self._root(alpha, phi)
+        u = b2 * sp * c
+        return _value(u * (1.0 + b2 * sp * s / root)), _value(b2 * cp * (s - u * c / root))
+
+    def jacobian(self, alpha, phi):
+        """(Jα, Jϕ) = (∂θ/∂α, ∂θ/∂ϕ), corrected eq (10), with ∂θ/∂λ = −1/(2a cos θ)."""
+        _, j_alpha, j_phi = self.theta_jacobian(alpha, phi)
+        return j_alpha, j_phi
+
+    def theta_jacobian(self, alpha, phi):
+        """(θ, Jα, Jϕ) in one fused pass (eq 4, 10), chunked to stay in cache.
+
+        The same operations, in the same order, as ``theta_jacobian_scalar``.
+        """
+        alpha, phi = np.broadcast_arrays(np.asarray(alpha, dtype=float),
+                                         np.asarray(phi, dtype=float))
+        shape = alpha.shape
+        alpha, phi = alpha.ravel(), phi.ravel()
+        out = np.empty((3, alpha.size))
+        for start in range(0, alpha.size, _CHUNK):
+            end = start + _CHUNK
+            self._fused(alpha[start:end], phi[start:end], out[:, start:end])
+        return tuple(_value(x.reshape(shape)) for x in out)
+
+    def _fused(self, alpha, phi, out):
+        L, L2, b2, half_inv_a = self._k
+        s, c = np.sin(alpha), np.cos(alpha)
+        sp, cp = np.sin(phi), np.cos(phi)
+        bs = b2 * sp
+        u = bs * c
+        root = np.sqrt(L2 - u * u)
+        v = bs * s
+        w = (L - (root + v)) * half_inv_a
+        np.arcsin(w, out=out[0])
+        g = -half_inv_a / np.sqrt(1.0 - w * w)
+        np.multiply(g, u * (1.0 + v / root), out=out[1])
+        np.multiply(g, b2 * cp * (s - u * c / root), out=out[2])
+
+    def theta_jacobian_scalar(self, alpha, phi):
+        """(θ, Jα, Jϕ) for one float point in plain ``math``: the control loop's path.
+
+        Same formulas and operation order as ``theta_jacobian`` (eq 4, 5, 10).
+        """
+        L, L2, b2, half_inv_a = self._k
+        s, c = math.sin(alpha), math.cos(alpha)
+        sp = math.sin(phi)
+        bs = b2 * sp
+        u = bs * c
+        root = math.sqrt(L2 - u * u)
+        v = bs * s
+        w = (L - (root + v)) * half_inv_a
+        g = -half_inv_a / math.sqrt(1.0 - w * w)
+        return (math.asin(w), g * (u * (1.0 + v / root)),
+                g * (b2 * math.cos(phi) * (s - u * c / root)))
+
+    # -- velocities -------------------------------------------------------------
+
+    def theta_dot(self, alpha, phi, alpha_dot, phi_dot):
+        """θ̇ = Jα α̇ + Jϕ ϕ̇ (eq 9)."""
+        j_alpha, j_phi = self.jacobian(alpha, phi)
+        return _value(j_alpha * alpha_dot + j_phi * phi_dot)
+
+    def motor_velocities(self, alpha, phi, alpha_dot, phi_dot):
+        """(u̇1, u̇2) = α̇ ∓ (θ̇ + ϕ̇), the time derivative of ``motor_angles``."""
+        half = self.theta_dot(alpha, phi, alpha_dot, phi_dot) + phi_dot
+        return _value(alpha_dot - half), _value(alpha_dot + half)
+
+    def state_velocities(self, alpha, phi, u1_dot, u2_dot):
+        """(α̇, ϕ̇) from (u̇1, u̇2): α̇ = (u̇1 + u̇2)/2, ϕ̇ = ((u̇2 − u̇1)/2 − Jα α̇) / (1 + Jϕ)."""
+        j_alpha, j_phi = self.jacobian(alpha, phi)
+        alpha_dot = 0.5 * (np.asarray(u1_dot) + u2_dot)
+        return _value(alpha_dot), _value((0.5 * (np.asarray(u2_dot) - u1_dot)
+                                          - j_alpha * alpha_dot) / (1.0 + j_phi))
+
+    # -- second derivatives -----------------------------------------------------
+
+    def hessian(self, alpha, phi):
+        """(∂²θ/∂α², ∂²θ/∂α∂ϕ, ∂²θ/∂ϕ²), the derivatives of eq (10).
+
+        With u = 2b cos α sin ϕ, v = 2b sin α sin ϕ, r = 2b cos α cos ϕ,
+        t = 2b sin α cos ϕ, λ = S + v, S² = L² − u²:
+        λαα = u²/S − v − v²L²/S³, λαϕ = r + u t/S + v r L²/S³,
+        λϕϕ = u²/S − v − r²L²/S³, and for θ = asin w, w = (L − λ)/2a:
+        θxy = −λxy/(2a cos θ) + w λx λy / (4a² cos³θ).
+        """
+        b2 = 2.0 * self.b
+        L2 = self.L * self.L
+        s, c, sp, cp = np.sin(alpha), np.cos(alpha), np.sin(phi), np.cos(phi)
+        u, v, r, t = b2 * c * sp, b2 * s * sp, b2 * c * cp, b2 * s * cp
+        root = np.sqrt(L2 - u * u)
+        cube = L2 / root ** 3
+        l_a = u * (1.0 + v / root)
+        l_p = t - u * r / root
+        l_aa = u * u / root - v - v * v * cube
+        l_ap = r + u * t / root + v * r * cube
+        l_pp = u * u / root - v - r * r * cube
+        w = (self.L - (root + v)) * (0.5 / self.a)
+        cos_t = np.sqrt(1.0 - w * w)
+        first = -0.5 / (self.a * cos_t)
+        second = w / (4.0 * self.a * self.a * cos_t ** 3)
+        return tuple(_value(first * l_xy + second * l_x * l_y)
+                     for l_xy, l_x, l_y in ((l_aa, l_a, l_a), (l_ap, l_a, l_p), (l_pp, l_p, l_p)))
+
+    # -- extremes and the quasi-sinusoidal map ---------------------------------
+
+    @property
+    def theta_reach(self):
+        """Largest reachable |θ|: asin((b/a) sin ϕmax) (eq 7 at the workspace limit)."""
+        return math.asin(self.b / self.a * math.sin(self.phi_max))
+
+    def amplitude_for_phase(self, phi):
+        """θmax = asin((b/a) sin ϕ), from a sin θmax = b sin ϕ (eq 7)."""
+        return _value(np.arcsin(self.b / self.a * np.sin(phi)))
+
+    def phase_for_amplitude(self, theta_max):
+        """ϕ = asin((a/b) sin θmax) (eq 8); ValueError if |θmax| > ``theta_reach``."""
+        theta_max = np.asarray(theta_max, dtype=float)
+        reach = self.theta_reach
+        beyond = ~(np.abs(theta_max) <= reach * (1.0 + 1e-12))
+        if beyond.any():
+            worst = theta_max[np.unravel_index(np.argmax(beyond), theta_max.shape)]
+            raise ValueError(
+                f'phase_for_amplitude: amplitude {math.degrees(worst):.3f}° ({worst:.6g} rad) is '
+                f'beyond reach: the reachable maximum is {math.degrees(reach):.3f}° '
+                f'({reach:.6g} rad) = asin((b/a) sin ϕmax) with ϕmax = {self.phi_max:.6g} rad '
+                f'for {self!r}')
+        return _value(np.arcsin(np.clip(self.a / self.b * np.sin(theta_max), -1.0, 1.0)))
+
+    # -- validity ---------------------------------------------------------------
+
+    def root_margin(self, alpha, phi):
+        """L − 2b|cos α sin ϕ| (metres): > 0 where the root of eq (5) is real."""
+        return _value(self.L - 2.0 * self.b * np.abs(np.cos(alpha) * np.sin(phi)))
+
+    def reach_margin(self, alpha, phi):
+        """2a − |L − λ| (metres): ≥ 0 where eq (4)'s arcsine exists."""
+        return _value(2.0 * self.a - np.abs(self.L - self.lambda_(alpha, phi)))
+
+    def monotonic_margin(self, alpha, phi):
+        """1 + Jϕ: > 0 where ϕ + θ increases with ϕ (unique motor-angle inverse)."""
+        return _value(1.0 + self.jacobian(alpha, phi)[1])
+
+    def margins(self, alpha, phi):
+        """All three validity margins at (α, ϕ), as ``Margins(root, reach, monotonic)``."""
+        return Margins(self.root_margin(alpha, phi), self.reach_margin(alpha, phi),
+                       self.monotonic_margin(alpha, phi))
+
+    def check(self, alpha, phi):
+        """Return the margins at (α, ϕ), or raise ValueError naming the first violated condition.
+
+        Conditions: |ϕ| ≤ ϕmax, then root, reach and monotonic margins > 0.
+        """
+        alpha, phi = np.broadcast_arrays(np.asarray(alpha, dtype=float),
+                                         np.asarray(phi, dtype=float))
+        outside = ~(np.abs(phi) <= self.phi_max)
+        if outside.any():
+            p = phi[np.unravel_index(np.argmax(outside), phi.shape)]
+            raise ValueError(f'check: |ϕ| = {abs(p):.6g} rad exceeds the workspace limit '
+                             f'ϕmax = {self.phi_max:.6g} rad ({self.phi_max_limited_by})')
+        with np.errstate(invalid='ignore'):
+            margins = self.margins(alpha, phi)
+        for name, value in zip(margins._fields, margins):
+            bad = ~(np.asarray(value) > 0.0)
+            if bad.any():
+                i = np.unravel_index(np.argmax(bad), bad.shape)
+                raise ValueError(f'check: {name} margin {np.asarray(value)[i]:.6g} ≤ 0 at '
+                                 f'α = {alpha[i]:.6g}, ϕ = {phi[i]:.6g} rad')
+        return margins

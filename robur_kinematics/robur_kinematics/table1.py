@@ -1,0 +1,93 @@
+"""Table 1 of Grand et al.: angular ranges of Pareto-optimal kinematics per flight speed.
+
+The table is kept here as printed (degrees) and read in ONE place,
+``_semi_amplitude_range``. Adopted reading: each "lo-hi" is the spread of
+**peak-to-peak** stroke amplitudes over the Pareto-optimal individuals
+(de Margerie et al. 2007), so a regime needs semi-amplitudes from lo/2 to hi/2
+about the stroke's mean. Why:
+
+- a semi-amplitude reading would ask 65° of dihedral at 16-20 m/s; by eq (7)
+  sin θmax = (b/a) sin ϕ ≤ b/a, so b/a ≥ 0.91, against Figure 5's 0.55-0.6,
+  flown at ϕ ≈ 85° where dθmax/dϕ ≈ 0.2 (little amplitude authority) and with a
+  monotonic margin 1 + Jϕ down to 1 − b/a ≤ 0.09 (an ill-conditioned motor-angle
+  inverse); an absolute-angle reading (the wing between lo and hi) needs the
+  same 65° plus a stroke offset the symmetric mechanism does not have;
+- Figure 5's strokes are symmetric about θ = 0 with semi-amplitudes of 8-22°,
+  the span the peak-to-peak reading asks for (7.5-32.5° of dihedral).
+
+Incidence ranges start at 0: "0-30" at 6-8 m/s means semi-amplitudes from 0
+(no incidence oscillation) to 15° about the trimmed incidence.
+
+The frequency is not in Table 1: the paper gives 3-5 Hz (at 10-12 m/s); every
+preset flies the middle, 4 Hz.
+"""
+import math
+from dataclasses import dataclass
+
+READING = 'peak-to-peak'
+FREQUENCY_RANGE = (3.0, 5.0)
+PRESET_FREQUENCY = 4.0
+DOFS = ('dihedral', 'shoulder_incidence')
+
+
+@dataclass(frozen=True)
+class Regime:
+    """One row of Table 1, as printed: speed band (m/s) and angular ranges (degrees)."""
+
+    speed: tuple
+    dihedral: tuple
+    shoulder_incidence: tuple
+    wrist_incidence: tuple
+
+    @property
+    def name(self):
+        return f'{self.speed[0]:g}-{self.speed[1]:g} m/s'
+
+
+REGIMES = (
+    Regime((6.0, 8.0), (15.0, 50.0), (0.0, 30.0), (10.0, 50.0)),
+    Regime((10.0, 12.0), (25.0, 45.0), (0.0, 15.0), (8.0, 15.0)),
+    Regime((16.0, 20.0), (30.0, 65.0), (0.0, 5.0), (1.0, 10.0)),
+)
+
+
+def _semi_amplitude_range(printed):
+    """The adopted reading: a printed peak-to-peak range (deg) as semi-amplitudes (rad)."""
+    lo, hi = printed
+    return 0.5 * math.radians(lo), 0.5 * math.radians(hi)
+
+
+def semi_amplitude_range(regime, dof):
+    """(min, max) semi-amplitude in radians of ``dof`` ('dihedral' or 'shoulder_incidence')."""
+    if dof not in DOFS:
+        raise ValueError(f'unknown degree of freedom {dof!r}; actuated ones are {DOFS}')
+    return _semi_amplitude_range(getattr(regime, dof))
+
+
+def preset_semi_amplitude(regime, dof):
+    """Semi-amplitude (rad) a preset flies: the middle of the regime's range."""
+    lo, hi = semi_amplitude_range(regime, dof)
+    return 0.5 * (lo + hi)
+
+
+def regime_for_speed(speed):
+    """The Table 1 regime whose speed band (inclusive) holds ``speed`` (m/s).
+
+    Raises ValueError between bands (8-10, 12-16 m/s) and outside 6-20 m/s:
+    Table 1 has no kinematics there, and choosing one is the caller's decision.
+    """
+    speed = float(speed)
+    if not math.isfinite(speed):
+        raise ValueError(f'flight speed must be finite, got {speed!r}')
+    for regime in REGIMES:
+        if regime.speed[0] <= speed <= regime.speed[1]:
+            return regime
+    bands = ', '.join(r.name for r in REGIMES)
+    lowest, highest = REGIMES[0].speed[0], REGIMES[-1].speed[1]
+    if speed < lowest or speed > highest:
+        raise ValueError(f'speed {speed:g} m/s is outside Table 1 ({lowest:g}-{highest:g} m/s; '
+                         f'bands {bands})')
+    below = max((r for r in REGIMES if r.speed[1] < speed), key=lambda r: r.speed[1])
+    above = min((r for r in REGIMES if r.speed[0] > speed), key=lambda r: r.speed[0])
+    raise ValueError(f'speed {speed:g} m/s lies between the {below.name} and {above.name} bands '
+                     f'of Table 1, which gives no kinematics there')
