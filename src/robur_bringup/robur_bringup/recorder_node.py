@@ -1,10 +1,250 @@
-"""Placeholder for the recorder executable (issue 6 fills it)."""
+"""The recorder node: raw subscriptions to a list of topics (or all), written by `BagWriter`.
+
+Topics are found by polling the graph (wall clock), so those that appear later are recorded
+too. Each subscription matches its publishers' QoS (reliable only if all offer reliable,
+transient-local only if all offer it, like rosbag2) with a deep KEEP_LAST queue, and counts the
+middleware's ``message_lost`` events. The EventsExecutor hands no message info to callbacks in
+rclpy 7.1 (measured: SystemError), so ``publish_time`` is the receive time, as rosbag2 writes
+when the rmw gives no send time.
+"""
+import datetime
 import sys
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+from robur_bringup import msgdefs
+from robur_bringup.msgdefs import message_class
+from robur_bringup.recorder import COMPRESSIONS, BagWriter, QosInfo, RecorderError
+
+
+class RecorderParameterError(ValueError):
+    """An invalid start-up parameter (the message names it)."""
+
+
+def _qos_info(profile) -> QosInfo:
+    """rclpy's QoSProfile (of a discovered publisher) in rosbag2's metadata names."""
+    def name(policy):
+        return policy.name.lower()
+
+    return QosInfo(
+        history=name(profile.history), depth=profile.depth,
+        reliability=name(profile.reliability), durability=name(profile.durability),
+        deadline_ns=profile.deadline.nanoseconds, lifespan_ns=profile.lifespan.nanoseconds,
+        liveliness=name(profile.liveliness),
+        liveliness_lease_duration_ns=profile.liveliness_lease_duration.nanoseconds,
+        avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
+
+
+def subscription_qos(publisher_profiles, depth: int) -> QoSProfile:
+    """QoS that matches every publisher and keeps ``depth`` messages."""
+    reliable = bool(publisher_profiles) and all(
+        p.reliability == ReliabilityPolicy.RELIABLE for p in publisher_profiles)
+    latched = bool(publisher_profiles) and all(
+        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publisher_profiles)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def _descriptor(text, read_only=True, **ranges):
+    return ParameterDescriptor(description=text, read_only=read_only, **ranges)
+
+
+class RecorderNode(Node):
+    """Records topics into a rosbag2 MCAP bag; ``close()`` finishes the bag and reports."""
+
+    def __init__(self, **node_kwargs):
+        node_kwargs.setdefault('node_name', 'recorder')
+        super().__init__(**node_kwargs)
+        self._declare()
+        self._params = self._validate()
+        p = self._params
+        self.bag = BagWriter(p['bag'], compression=p['compression'],
+                             flush_interval=p['flush_interval'], chunk_size=p['chunk_size'])
+        self.failed = None
+        self._closed = False
+        self.lost = {}
+        self._subs = {}
+        self._skipped = set()
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._clock = self.get_clock()
+        self.create_timer(p['discovery_period'], self.discover, clock=wall)
+        self.create_timer(max(p['flush_interval'] / 2, 0.01), self._flush, clock=wall)
+        self.get_logger().info(f'recording to {self.bag.folder}')
+        self.discover()
+
+    def _declare(self):
+        self.declare_parameter('bag', '', _descriptor(
+            'bag folder to create (default: robur_<date>_<time>)'))
+        self.declare_parameter('topics', Parameter.Type.STRING_ARRAY, _descriptor(
+            'topics to record; unset or empty: every topic, including those that appear later'))
+        self.declare_parameter('compression', 'zstd', _descriptor(
+            'chunk compression: ' + ', '.join(COMPRESSIONS)))
+        self.declare_parameter('flush_interval', 1.0, _descriptor(
+            's, longest time between two checkpoints of the file (what a SIGKILL can lose)',
+            floating_point_range=[FloatingPointRange(from_value=0.05, to_value=60.0)]))
+        self.declare_parameter('chunk_size', 1 << 20, _descriptor(
+            'bytes of messages per MCAP chunk (before compression)',
+            integer_range=[IntegerRange(from_value=1024, to_value=1 << 28)]))
+        self.declare_parameter('queue_depth', 10000, _descriptor(
+            'messages each subscription queues before the middleware drops (KEEP_LAST)',
+            integer_range=[IntegerRange(from_value=1, to_value=1_000_000)]))
+        self.declare_parameter('discovery_period', 0.5, _descriptor(
+            's (wall), how often the graph is polled for new topics',
+            floating_point_range=[FloatingPointRange(from_value=0.01, to_value=60.0)]))
+
+    def _validate(self) -> dict:
+        """All start-up parameters, checked in one place."""
+        def get(name):
+            return self.get_parameter(name).value
+
+        p = {n: get(n) for n in ('bag', 'compression', 'flush_interval', 'chunk_size',
+                                 'queue_depth', 'discovery_period')}
+        topics = [t for t in (self.get_parameter_or('topics').value or []) if t]
+        bad = [t for t in topics if not t.startswith('/')]
+        if bad:
+            raise RecorderParameterError(f'topics: names must be absolute, got {bad}')
+        p['topics'] = topics
+        if p['compression'] not in COMPRESSIONS:
+            raise RecorderParameterError(
+                f"compression: {p['compression']!r} is not one of {', '.join(COMPRESSIONS)}")
+        if not p['bag']:
+            p['bag'] = datetime.datetime.now().strftime('robur_%Y%m%d_%H%M%S')
+        return p
+
+    @property
+    def recording(self) -> bool:
+        return self.failed is None and not self._closed
+
+    def discover(self) -> None:
+        """Subscribe to every wanted topic that has publishers and is not recorded yet."""
+        if not self.recording:
+            return
+        wanted = set(self._params['topics'])
+        for name, types in self.get_topic_names_and_types():
+            if name in self._subs or name in self._skipped or (wanted and name not in wanted):
+                continue
+            if len(types) != 1:
+                self._skip(name, f'it has several types {types}')
+                continue
+            infos = self.get_publishers_info_by_topic(name)
+            if infos:
+                self._subscribe(name, types[0], infos)
+
+    def _skip(self, name, why):
+        self._skipped.add(name)
+        self.get_logger().warning(f'not recording {name}: {why}')
+
+    def _subscribe(self, name, type_name, infos):
+        try:
+            msg_type = message_class(type_name)
+            profiles = [i.qos_profile for i in infos]
+            self.bag.add_topic(name, type_name, [_qos_info(q) for q in profiles],
+                               type_hash=str(infos[0].topic_type_hash))
+        except (msgdefs.DefinitionNotFound, ValueError, AttributeError, ModuleNotFoundError) as e:
+            self._skip(name, str(e))
+            return
+        except RecorderError as exc:
+            self._fail(exc)
+            return
+        qos = subscription_qos(profiles, self._params['queue_depth'])
+        self.lost[name] = 0
+        callback = self._writer_callback(name)
+        # rclpy skips an event type the rmw does not support.
+        events = SubscriptionEventCallbacks(message_lost=self._lost_callback(name))
+        self._subs[name] = self.create_subscription(msg_type, name, callback, qos, raw=True,
+                                                    event_callbacks=events)
+        self.get_logger().info(f'recording {name} [{type_name}]')
+
+    def _writer_callback(self, name):
+        write = self.bag.write
+        now = self._clock.now
+
+        def on_message(data):
+            if self.failed is None:
+                try:
+                    write(name, data, now().nanoseconds)
+                except RecorderError as exc:
+                    self._fail(exc)
+        return on_message
+
+    def _lost_callback(self, name):
+        def on_lost(status):
+            self.lost[name] += status.total_count_change
+        return on_lost
+
+    def _flush(self):
+        if self.recording:
+            try:
+                self.bag.flush_if_due()
+            except RecorderError as exc:
+                self._fail(exc)
+
+    def _fail(self, exc):
+        """Stop recording after a write error; the node (and its process) keeps running."""
+        if self.failed is None:
+            self.failed = str(exc)
+            self.get_logger().error(f'recording stopped: {exc}')
+            for sub in self._subs.values():
+                self.destroy_subscription(sub)
+            self._subs.clear()
+            self.bag.abort()
+
+    def close(self) -> dict:
+        """Finish the bag (idempotent) and return `report()`."""
+        if self.recording:
+            self._closed = True
+            try:
+                self.bag.close()
+            except RecorderError as exc:
+                self.failed = str(exc)
+        return self.report()
+
+    def report(self) -> dict:
+        """Messages written per topic, messages lost (detected) per topic, failure if any."""
+        return {'bag': self.bag.folder, 'messages': self.bag.topic_counts(),
+                'lost': dict(self.lost), 'dropped': sum(self.lost.values()),
+                'failed': self.failed}
+
+
+def format_report(report: dict) -> str:
+    lines = [f"bag {report['bag']}"]
+    for topic, count in sorted(report['messages'].items()):
+        lines.append(f"  {topic}: {count} messages, {report['lost'].get(topic, 0)} lost")
+    lines.append(f"dropped (detected): {report['dropped']}")
+    if report['failed']:
+        lines.append(f"FAILED: {report['failed']}")
+    return '\n'.join(lines)
 
 
 def main(argv=None) -> int:
-    print('recorder: not implemented yet (issue 6)', file=sys.stderr)
-    return 1
+    from robur_bringup.spin import spin_nodes
+    args = sys.argv if argv is None else argv
+    context = rclpy.Context()
+    rclpy.init(args=args, context=context, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+    try:
+        node = RecorderNode(context=context)
+    except RecorderParameterError as exc:
+        print(f'recorder: invalid parameter {exc}', file=sys.stderr)
+        context.try_shutdown()
+        return 2
+    except RecorderError as exc:
+        print(f'recorder: {exc}', file=sys.stderr)
+        context.try_shutdown()
+        return 1
+    spin_nodes(context, [node], stop=lambda: node.failed is not None)
+    report = node.close()
+    print(format_report(report), file=sys.stderr)
+    node.destroy_node()
+    context.try_shutdown()
+    return 0 if report['failed'] is None else 1
 
 
 if __name__ == '__main__':

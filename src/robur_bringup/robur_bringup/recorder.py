@@ -1,0 +1,258 @@
+"""The recorder's core (no rclpy): a rosbag2-compatible MCAP bag writer.
+
+Layout, from rosbag2 Jazzy (``rosbag2_storage_mcap/src/mcap_storage.cpp``,
+``docs/message_definition_encoding.md``): header profile ``ros2``; one schema per type named
+``pkg/msg/Type``, encoding ``ros2msg``, data = the full nested definition; one channel per
+topic, message encoding ``cdr``, metadata ``offered_qos_profiles`` (YAML string) and
+``topic_type_hash``; message ``log_time`` = receive time, ``publish_time`` = source time; a
+``rosbag2`` metadata record with ``serialized_metadata``. The bag is a folder ``<name>/`` with
+``<name>_0.mcap`` and a version 9 ``metadata.yaml`` whose ``offered_qos_profiles`` strings are
+the very strings of the channels (rosbags silently yields no message for a topic otherwise).
+
+Durability: chunks are closed and the file made a complete MCAP (see `mcapfile`) at least
+every ``flush_interval`` seconds, and metadata.yaml is rewritten at the same time, so a
+SIGKILL loses at most one interval and both rosbags entry points still open the bag.
+"""
+import dataclasses
+import os
+import time
+
+import mcap.writer
+import yaml
+
+from robur_bringup import msgdefs
+from robur_bringup.mcapfile import CheckpointFile, ensure_zstd
+
+ROS_DISTRO = 'jazzy'
+BAG_VERSION = 9
+# rosbag2 writes an infinite rmw duration as INT64_MAX nanoseconds split in sec/nsec.
+INFINITE_NS = 2**63 - 1
+COMPRESSIONS = {'zstd': mcap.writer.CompressionType.ZSTD,
+                'lz4': mcap.writer.CompressionType.LZ4,
+                'none': mcap.writer.CompressionType.NONE}
+
+
+class RecorderError(RuntimeError):
+    """A bag cannot be created or written (path exists, not writable, disk full...)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class QosInfo:
+    """One publisher's offered QoS, in rosbag2's names (history/reliability/... lower case)."""
+
+    history: str = 'unknown'
+    depth: int = 0
+    reliability: str = 'reliable'
+    durability: str = 'volatile'
+    deadline_ns: int = INFINITE_NS
+    lifespan_ns: int = INFINITE_NS
+    liveliness: str = 'automatic'
+    liveliness_lease_duration_ns: int = INFINITE_NS
+    avoid_ros_namespace_conventions: bool = False
+
+
+def _duration_yaml(ns: int, indent: str) -> str:
+    sec, nsec = divmod(ns, 1_000_000_000)
+    return f'\n{indent}  sec: {sec}\n{indent}  nsec: {nsec}'
+
+
+def offered_qos_yaml(profiles) -> str:
+    """rosbag2's (version 9) YAML text for a list of `QosInfo`; ``[]`` when there is none."""
+    if not profiles:
+        return '[]'
+    items = []
+    for q in profiles:
+        items.append(
+            f'- history: {q.history}\n'
+            f'  depth: {q.depth}\n'
+            f'  reliability: {q.reliability}\n'
+            f'  durability: {q.durability}\n'
+            f'  deadline:{_duration_yaml(q.deadline_ns, "  ")}\n'
+            f'  lifespan:{_duration_yaml(q.lifespan_ns, "  ")}\n'
+            f'  liveliness: {q.liveliness}\n'
+            f'  liveliness_lease_duration:{_duration_yaml(q.liveliness_lease_duration_ns, "  ")}\n'
+            f'  avoid_ros_namespace_conventions: {str(q.avoid_ros_namespace_conventions).lower()}')
+    return '\n'.join(items)
+
+
+@dataclasses.dataclass
+class _Topic:
+    name: str
+    type_name: str
+    qos_yaml: str
+    type_hash: str
+    channel_id: int
+    count: int = 0
+
+
+def bag_paths(bag: str):
+    """(folder, mcap file name) for a bag path: ``run1`` -> ``run1/``, ``run1_0.mcap``."""
+    folder = os.path.abspath(bag.rstrip(os.sep) or bag)
+    return folder, os.path.basename(folder) + '_0.mcap'
+
+
+class BagWriter:
+    """Writes raw CDR messages of any number of topics into a rosbag2 MCAP bag folder."""
+
+    def __init__(self, bag: str, *, compression: str = 'zstd', chunk_size: int = 1 << 20,
+                 flush_interval: float = 1.0, clock=time.monotonic):
+        if compression not in COMPRESSIONS:
+            raise RecorderError(f'unknown compression {compression!r}; use one of '
+                                f'{", ".join(COMPRESSIONS)}')
+        if compression == 'zstd':
+            ensure_zstd()
+        self.folder, self.file_name = bag_paths(bag)
+        self.flush_interval = flush_interval
+        self._clock = clock
+        self._topics = {}
+        self._schemas = {}
+        self._start = None
+        self._end = None
+        self._count = 0
+        self._stream = self._create(self.folder, self.file_name)
+        self._writer = mcap.writer.Writer(self._stream, chunk_size=chunk_size,
+                                          compression=COMPRESSIONS[compression])
+        self._guard(self._writer.start, profile='ros2', library='robur_bringup recorder')
+        self._last_flush = clock()
+        self._closed = False
+        self._write_metadata()
+
+    @staticmethod
+    def _create(folder, file_name):
+        try:
+            os.makedirs(folder, exist_ok=False)
+            return CheckpointFile(os.path.join(folder, file_name))
+        except FileExistsError:
+            raise RecorderError(f'bag {folder} already exists; choose a new name') from None
+        except OSError as exc:
+            raise RecorderError(f'cannot create bag {folder}: {exc.strerror}') from None
+
+    @property
+    def message_count(self) -> int:
+        return self._count
+
+    @property
+    def mcap_path(self) -> str:
+        return os.path.join(self.folder, self.file_name)
+
+    def topic_counts(self):
+        """{topic: messages written}."""
+        return {t.name: t.count for t in self._topics.values()}
+
+    def has_topic(self, name: str) -> bool:
+        return name in self._topics
+
+    def add_topic(self, name: str, type_name: str, qos_profiles=(), type_hash: str = ''):
+        """Register a topic (once); its schema comes from the installed definition."""
+        if name in self._topics:
+            return
+        schema_id = self._schemas.get(type_name)
+        if schema_id is None:
+            definition = msgdefs.full_definition(type_name)
+            schema_id = self._guard(self._writer.register_schema, name=type_name,
+                                    encoding='ros2msg', data=definition.encode())
+            self._schemas[type_name] = schema_id
+        type_hash = type_hash or msgdefs.type_hash(type_name)
+        qos_yaml = offered_qos_yaml(list(qos_profiles))
+        channel_id = self._guard(
+            self._writer.register_channel, topic=name, message_encoding='cdr',
+            schema_id=schema_id,
+            metadata={'offered_qos_profiles': qos_yaml, 'topic_type_hash': type_hash})
+        self._topics[name] = _Topic(name, type_name, qos_yaml, type_hash, channel_id)
+
+    def write(self, topic: str, data: bytes, log_time: int, publish_time: int = None) -> None:
+        """Append one serialised message (times in ns); flushes when the interval is due."""
+        t = self._topics[topic]
+        t.count += 1
+        self._count += 1
+        if self._start is None or log_time < self._start:
+            self._start = log_time
+        if self._end is None or log_time > self._end:
+            self._end = log_time
+        self._guard(self._writer.add_message, channel_id=t.channel_id, log_time=log_time,
+                    data=data, publish_time=log_time if publish_time is None else publish_time,
+                    sequence=t.count)
+        if self._clock() - self._last_flush >= self.flush_interval:
+            self.flush()
+
+    def flush_if_due(self) -> None:
+        if not self._closed and self._clock() - self._last_flush >= self.flush_interval:
+            self.flush()
+
+    def flush(self) -> None:
+        """Close the open chunk, make the file a complete MCAP, rewrite metadata.yaml."""
+        self._last_flush = self._clock()
+        self._guard(self._writer.flush)
+        self._write_metadata()
+
+    def close(self) -> None:
+        """Write the rosbag2 metadata record, the summary and the footer; final metadata.yaml."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            text = self.metadata_yaml()
+            self._guard(self._writer.add_metadata, 'rosbag2',
+                        {'serialized_metadata': text, 'ROS_DISTRO': ROS_DISTRO})
+            self._guard(self._writer.finish)
+        finally:
+            self._guard(self._stream.close)
+        self._write_metadata()
+
+    def abort(self) -> None:
+        """Give up after a write error: keep what was checkpointed, never raise."""
+        self._closed = True
+        try:
+            self._stream.close()
+        except OSError:
+            pass
+
+    def metadata(self) -> dict:
+        """The bag's metadata (rosbag2 version 9), root ``rosbag2_bagfile_information``."""
+        start = self._start or 0
+        duration = (self._end - self._start) if self._count else 0
+        files = [{'path': self.file_name,
+                  'starting_time': {'nanoseconds_since_epoch': start},
+                  'duration': {'nanoseconds': duration},
+                  'message_count': self._count}]
+        return {'rosbag2_bagfile_information': {
+            'version': BAG_VERSION,
+            'storage_identifier': 'mcap',
+            'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': self._count,
+            'topics_with_message_count': [
+                {'topic_metadata': {'name': t.name, 'type': t.type_name,
+                                    'serialization_format': 'cdr',
+                                    'offered_qos_profiles': t.qos_yaml,
+                                    'type_description_hash': t.type_hash},
+                 'message_count': t.count}
+                for t in self._topics.values()],
+            'compression_format': '',
+            'compression_mode': '',
+            'relative_file_paths': [self.file_name],
+            'files': files,
+            'custom_data': None,
+            'ros_distro': ROS_DISTRO,
+        }}
+
+    def metadata_yaml(self) -> str:
+        return yaml.safe_dump(self.metadata(), sort_keys=False, default_flow_style=False)
+
+    def _write_metadata(self) -> None:
+        path = os.path.join(self.folder, 'metadata.yaml')
+        tmp = path + '.tmp'
+        try:
+            with open(tmp, 'w', encoding='utf-8') as f:
+                f.write(self.metadata_yaml())
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise RecorderError(f'cannot write {path}: {exc.strerror}') from None
+
+    def _guard(self, fn, *args, **kwargs):
+        """Turn an OSError of the file into a one-line RecorderError."""
+        try:
+            return fn(*args, **kwargs)
+        except OSError as exc:
+            raise RecorderError(f'writing bag {self.folder} failed: '
+                                f'{exc.strerror or exc}') from None

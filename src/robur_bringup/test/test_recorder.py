@@ -1,0 +1,249 @@
+"""The recorder against independent readers: rosbags (folder and bare .mcap) and mcap_ros2."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from robur_testing import spin_until
+
+from robur_bringup.mcapfile import ensure_zstd
+from robur_bringup.msgyaml import plain_like, to_plain
+from robur_bringup.recorder import BagWriter, QosInfo, RecorderError, offered_qos_yaml
+from robur_bringup.recorder_node import RecorderNode
+
+
+def _messages():
+    """Known messages of several types, every field set to something recognisable."""
+    from builtin_interfaces.msg import Duration, Time
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from robur_msgs.msg import MechanismState, WingState
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    out = []
+    for i in range(5):
+        stamp = Time(sec=100 + i, nanosec=1000 * i + 7)
+        js = JointState(name=['motor_1', 'dihedral'], position=[0.1 * i, -2.5],
+                        velocity=[1e-9, 3.0 + i], effort=[])
+        js.header.stamp = stamp
+        js.header.frame_id = f'frame{i}'
+        traj = JointTrajectory(joint_names=['dihedral', 'shoulder_incidence'], points=[
+            JointTrajectoryPoint(positions=[0.2 * k, -0.1], velocities=[1.0, 2.0],
+                                 accelerations=[float(i), 0.5],
+                                 time_from_start=Duration(sec=k, nanosec=5 * k))
+            for k in range(3)])
+        traj.header.stamp = stamp
+        wing = WingState(mode='redundant', front=MechanismState(
+            name='front', alpha=1.0 + i, phi=0.5, theta=0.25, j_alpha=-0.125, singular=True),
+            rear=MechanismState(name='rear', theta_desired=-0.75, speed_saturated=True))
+        wing.header.stamp = stamp
+        diag = DiagnosticArray(status=[DiagnosticStatus(
+            level=DiagnosticStatus.WARN, name='controller', message='ok',
+            hardware_id='robur', values=[KeyValue(key='state', value='tracking'),
+                                         KeyValue(key='i', value=str(i))])])
+        diag.header.stamp = stamp
+        out += [('/joint_states', js), ('/wing/trajectory', traj), ('/wing/state', wing),
+                ('/diagnostics', diag), ('/clock', Clock(clock=stamp))]
+    return out
+
+
+def _record(ros_context, events_executor, node_factory, bag, messages):
+    pub_node = node_factory('publisher')
+    pubs = {topic: pub_node.create_publisher(type(msg), topic, 100) for topic, msg in messages}
+    topics = sorted(pubs)
+    rec = RecorderNode(context=ros_context, parameter_overrides=[
+        _param('bag', str(bag)), _param('topics', topics), _param('discovery_period', 0.05)])
+    events_executor.add_node(pub_node)
+    events_executor.add_node(rec)
+    assert spin_until(events_executor, lambda: all(rec.bag.has_topic(t) for t in topics))
+    assert spin_until(events_executor,
+                      lambda: all(p.get_subscription_count() for p in pubs.values()))
+    for topic, msg in messages:
+        pubs[topic].publish(msg)
+    assert spin_until(events_executor, lambda: rec.bag.message_count == len(messages))
+    report = rec.close()
+    rec.destroy_node()
+    return report
+
+
+def _param(name, value):
+    from rclpy.parameter import Parameter
+    return Parameter(name, value=value)
+
+
+def _by_topic(messages):
+    out = {}
+    for topic, msg in messages:
+        out.setdefault(topic, []).append(to_plain(msg))
+    return out
+
+
+def _rosbags_read(path):
+    from rosbags.highlevel import AnyReader
+    out = {}
+    with AnyReader([Path(path)]) as reader:
+        for conn, _, raw in reader.messages():
+            out.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
+    return out
+
+
+def _mcap_ros2_read(path):
+    ensure_zstd()
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    out = {}
+    with open(path, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, _, msg in reader.iter_decoded_messages():
+            out.setdefault(channel.topic, []).append(msg)
+    return out
+
+
+def _assert_same(read, expected):
+    assert sorted(read) == sorted(expected)
+    for topic, plains in expected.items():
+        got = [plain_like(obj, plain) for obj, plain in zip(read[topic], plains)]
+        assert len(read[topic]) == len(plains), topic
+        assert got == plains, topic
+
+
+def test_every_field_reads_back_with_independent_readers(
+        ros_context, events_executor, node_factory, tmp_path):
+    messages = _messages()
+    bag = tmp_path / 'run1'
+    report = _record(ros_context, events_executor, node_factory, bag, messages)
+    assert report['dropped'] == 0 and report['failed'] is None
+    expected = _by_topic(messages)
+    assert report['messages'] == {t: len(v) for t, v in expected.items()}
+    mcap_file = bag / 'run1_0.mcap'
+    assert sorted(os.listdir(bag)) == ['metadata.yaml', 'run1_0.mcap']
+    _assert_same(_rosbags_read(bag), expected)
+    _assert_same(_rosbags_read(mcap_file), expected)
+    _assert_same(_mcap_ros2_read(mcap_file), expected)
+
+
+def test_layout_matches_rosbag2(ros_context, events_executor, node_factory, tmp_path):
+    import yaml
+    from mcap.reader import make_reader
+    ensure_zstd()
+    messages = _messages()[:5]
+    bag = tmp_path / 'layout'
+    _record(ros_context, events_executor, node_factory, bag, messages)
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert meta['version'] == 9 and meta['storage_identifier'] == 'mcap'
+    assert meta['ros_distro'] == 'jazzy' and meta['relative_file_paths'] == ['layout_0.mcap']
+    assert meta['message_count'] == 5 and meta['files'][0]['message_count'] == 5
+    topics = {t['topic_metadata']['name']: t for t in meta['topics_with_message_count']}
+    with open(bag / 'layout_0.mcap', 'rb') as f:
+        reader = make_reader(f)
+        assert reader.get_header().profile == 'ros2'
+        summary = reader.get_summary()
+        for channel in summary.channels.values():
+            schema = summary.schemas[channel.schema_id]
+            assert channel.message_encoding == 'cdr' and schema.encoding == 'ros2msg'
+            tm = topics[channel.topic]['topic_metadata']
+            assert schema.name == tm['type']
+            assert channel.metadata['offered_qos_profiles'] == tm['offered_qos_profiles']
+            assert channel.metadata['topic_type_hash'] == tm['type_description_hash']
+            assert channel.metadata['topic_type_hash'].startswith('RIHS01_')
+        wing = next(s for s in summary.schemas.values() if s.name == 'robur_msgs/msg/WingState')
+        text = wing.data.decode()
+        assert '=' * 80 + '\nMSG: robur_msgs/msg/MechanismState\n' in text
+        assert '\nMSG: std_msgs/msg/Header\n' in text
+        records = list(reader.iter_metadata())
+        assert [r.name for r in records] == ['rosbag2']
+        assert 'rosbag2_bagfile_information' in records[0].metadata['serialized_metadata']
+
+
+def test_late_topic_is_picked_up(ros_context, events_executor, node_factory, tmp_path):
+    from std_msgs.msg import String
+    rec = RecorderNode(context=ros_context, parameter_overrides=[
+        _param('bag', str(tmp_path / 'late')), _param('discovery_period', 0.05)])
+    events_executor.add_node(rec)
+    events_executor.spin_once(timeout_sec=0.2)
+    assert not rec.bag.has_topic('/late_topic')
+    node = node_factory('late')
+    pub = node.create_publisher(String, '/late_topic', 10)
+    events_executor.add_node(node)
+    assert spin_until(events_executor, lambda: pub.get_subscription_count() > 0)
+    pub.publish(String(data='hello'))
+    assert spin_until(events_executor, lambda: rec.bag.topic_counts().get('/late_topic') == 1)
+    rec.close()
+    rec.destroy_node()
+    read = _rosbags_read(tmp_path / 'late')
+    assert [m.data for m in read['/late_topic']] == ['hello']
+
+
+def test_qos_yaml_parses_like_rosbag2():
+    from rosbags.rosbag2.metadata import parse_qos
+    text = offered_qos_yaml([QosInfo(reliability='best_effort', durability='transient_local',
+                                     deadline_ns=1_500_000_000)])
+    (qos,) = parse_qos(text)
+    assert qos.reliability.name.lower() == 'best_effort'
+    assert qos.durability.name.lower() == 'transient_local'
+    assert (qos.deadline.sec, qos.deadline.nsec) == (1, 500_000_000)
+    assert offered_qos_yaml([]) == '[]'
+
+
+def test_existing_or_unwritable_bag_is_a_clear_error(tmp_path):
+    BagWriter(str(tmp_path / 'a')).close()
+    with pytest.raises(RecorderError, match='already exists'):
+        BagWriter(str(tmp_path / 'a'))
+    with pytest.raises(RecorderError, match='cannot create bag'):
+        BagWriter('/proc/robur_no_such_dir/bag')
+
+
+def _recorder_cmd(*ros_args):
+    return [sys.executable, '-m', 'robur_bringup.recorder_node', '--ros-args',
+            *[a for kv in ros_args for a in ('-p', kv)]]
+
+
+def test_unwritable_path_exits_nonzero_with_one_line(tmp_path):
+    proc = subprocess.run(_recorder_cmd('bag:=/proc/robur_no_such_dir/bag'),
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'cannot create bag' in lines[0], proc.stderr
+
+
+def test_invalid_parameter_exits_2(tmp_path):
+    proc = subprocess.run(_recorder_cmd(f'bag:={tmp_path}/b', 'compression:=rar'),
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        "recorder: invalid parameter compression: 'rar' is not one of zstd, lz4, none"]
+
+
+def test_sigkill_loses_at_most_the_flush_interval(ros_context, node_factory, events_executor,
+                                                  tmp_path):
+    from std_msgs.msg import UInt32
+    flush = 0.3
+    bag = tmp_path / 'killed'
+    proc = subprocess.Popen(_recorder_cmd(f'bag:={bag}', "topics:=['/counter']",
+                                          f'flush_interval:={flush}', 'discovery_period:=0.05'),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        node = node_factory('counter')
+        pub = node.create_publisher(UInt32, '/counter', 1000)
+        events_executor.add_node(node)
+        assert spin_until(events_executor, lambda: pub.get_subscription_count() > 0, 30)
+        sent, period = 0, 0.002
+        start = time.monotonic()
+        while time.monotonic() - start < 1.5:
+            pub.publish(UInt32(data=sent))
+            sent += 1
+            time.sleep(period)
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=10)
+    for path in (bag, bag / 'killed_0.mcap'):
+        got = [m.data for m in _rosbags_read(path).get('/counter', [])]
+        assert got == list(range(len(got))), 'a checkpoint is a prefix of what was sent'
+        # What can be lost: one flush interval (+ one timer slice) of messages at the end.
+        assert len(got) >= sent - (flush * 1.5 + 0.1) / period, (len(got), sent)
+    got = [m.data for m in _mcap_ros2_read(bag / 'killed_0.mcap').get('/counter', [])]
+    assert got == list(range(len(got))) and got
