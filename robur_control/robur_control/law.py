@@ -1,0 +1,145 @@
+"""The velocity control law of one parallel mechanism (Grand et al., eq 9, 11, 12; DESIGN.md §2).
+
+Per tick, from θ*(t_k), θ*(t_k + Δt), ϕd, the beat frequency f and the measured
+θm, ϕm, compute (α̇, ϕ̇), integrate the commanded (α, ϕ) and give the two motor
+positions and velocities. Two modes:
+
+- ``redundant`` (default): the least-squares solution of the row equation
+  Jα α̇ + Jϕ ϕ̇ = θ̇c closest (weights 1 and ``phi_weight``) to the nominal
+  (α̇0, ϕ̇0) = (2πf, K2(ϕd − ϕm)):
+  q̇ = q̇0 + W⁻¹Jᵀ (J W⁻¹ Jᵀ + μ²)⁻¹ (θ̇c − J q̇0).
+  At a stroke reversal Jα = 0 and ϕ̇ carries the tracking; the row [Jα, Jϕ]
+  vanishes only at zero amplitude (ϕ = 0, sin α = 0), where the damping μ keeps
+  q̇ at q̇0.
+- ``paper``: eq (11)-(12) as published, ϕ̇ = K2(ϕd − ϕm), α̇ = (θ̇c − Jϕ ϕ̇)/Jα,
+  made safe by dividing by sign(Jα)·max(|Jα|, ε) (ε = ``singular_threshold``;
+  the tick is flagged ``singular``); what is left of the spike is then clipped by
+  the motor limits and flagged.
+
+θ̇c = K1·clip(θ* − θm, ±max_error) + (θ*(t_k + Δt) − θ*(t_k))/Δt (eq 11 with the
+feed-forward taken over the tick, which the integration holds it for). The
+Jacobian is evaluated at the predicted mid-tick configuration, so the step is
+second-order accurate. Motor speeds u̇1,2 = α̇(1 ∓ Jα) ∓ (1 + Jϕ)ϕ̇ (the time
+derivative of ``Geometry.motor_angles``) are clipped per motor to the
+acceleration limit and then the speed limit, and the clipped (α̇, ϕ̇) recovered
+exactly from them (the map has determinant 2(1 + Jϕ) > 0).
+"""
+import math
+from collections import namedtuple
+from dataclasses import dataclass
+
+HALF_PI = 0.5 * math.pi
+TWO_PI = 2.0 * math.pi
+MODES = ('redundant', 'paper')
+
+Command = namedtuple('Command', 'alpha phi alpha_dot phi_dot theta j_alpha j_phi '
+                                'u1 u2 u1_dot u2_dot singular speed_saturated accel_saturated')
+Command.__doc__ = """One tick's output: the commanded (α, ϕ) at the end of the tick and its θ,
+the (α̇, ϕ̇) held over it, the mid-tick Jacobian, motor positions at the end of the tick
+and motor speeds over it, and the flags."""
+
+
+@dataclass(frozen=True)
+class LawConfig:
+    """Gains and limits (SI, rad). Validated by ``check``."""
+
+    mode: str = 'redundant'
+    period: float = 1e-3            # s, control period Δt
+    k_theta: float = 200.0          # 1/s, K1 of eq (11)
+    k_phi: float = 20.0             # 1/s, K2 of eq (12)
+    phi_weight: float = 3.0         # cost of ϕ̇ deviation relative to α̇ (redundant)
+    damping: float = 1e-3           # μ of the damped least squares (redundant)
+    singular_threshold: float = 0.02  # ε: |Jα| floor of the paper's division
+    max_error: float = 0.1          # rad, feedback error clamp
+    max_phi: float = 1.3            # rad, |ϕ| kept below (and below the geometry's ϕmax)
+    max_motor_speed: float = 80.0   # rad/s, |u̇| limit at the joint
+    max_motor_accel: float = 5000.0  # rad/s², |ü| limit at the joint
+
+    def check(self):
+        """Raise ValueError naming the first invalid field."""
+        if self.mode not in MODES:
+            raise ValueError(f'mode must be one of {MODES}, got {self.mode!r}')
+        for name in ('period', 'k_theta', 'k_phi', 'phi_weight', 'damping', 'singular_threshold',
+                     'max_error', 'max_phi', 'max_motor_speed', 'max_motor_accel'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f'{name} must be finite and > 0, got {value!r}')
+        if self.k_theta * self.period >= 2.0:
+            raise ValueError(f'k_theta·period must be < 2 for a stable discrete loop, got '
+                             f'{self.k_theta * self.period:g}')
+        return self
+
+
+class MechanismLaw:
+    """The law of one mechanism, with its integrated (α, ϕ) and last motor speeds."""
+
+    def __init__(self, geometry, config, alpha, phi):
+        self.g, self.c = geometry, config.check()
+        self.phi_limit = min(config.max_phi, geometry.phi_max)
+        self.reset(alpha, phi)
+
+    def reset(self, alpha, phi, alpha_dot=0.0, phi_dot=0.0):
+        """Start from a configuration (the measured one: no jump) at the given rates."""
+        self.alpha, self.phi = float(alpha), float(phi)
+        self.alpha_dot, self.phi_dot = float(alpha_dot), float(phi_dot)
+        _, j_alpha, j_phi = self.g.theta_jacobian_scalar(self.alpha, self.phi)
+        self.u_dot = _motor_speeds(self.alpha_dot, self.phi_dot, j_alpha, j_phi)
+
+    def step(self, theta_star, theta_star_next, phi_desired, frequency, theta_measured,
+             phi_measured):
+        """Advance one tick; returns a ``Command``."""
+        c, dt = self.c, self.c.period
+        _, j_alpha, j_phi = self.g.theta_jacobian_scalar(
+            self.alpha + 0.5 * dt * self.alpha_dot, self.phi + 0.5 * dt * self.phi_dot)
+        error = min(max(theta_star - theta_measured, -c.max_error), c.max_error)
+        theta_dot_c = c.k_theta * error + (theta_star_next - theta_star) / dt
+        phi_dot_0 = c.k_phi * (phi_desired - phi_measured)
+        singular = abs(j_alpha) < c.singular_threshold
+        if c.mode == 'redundant':
+            alpha_dot_0 = TWO_PI * frequency
+            residual = theta_dot_c - j_alpha * alpha_dot_0 - j_phi * phi_dot_0
+            gain = residual / (j_alpha * j_alpha + j_phi * j_phi / c.phi_weight
+                               + c.damping * c.damping)
+            alpha_dot = alpha_dot_0 + j_alpha * gain
+            phi_dot = phi_dot_0 + j_phi / c.phi_weight * gain
+        else:
+            phi_dot = phi_dot_0
+            safe = math.copysign(max(abs(j_alpha), c.singular_threshold), j_alpha)
+            alpha_dot = (theta_dot_c - j_phi * phi_dot) / safe
+        if not (math.isfinite(alpha_dot) and math.isfinite(phi_dot)):
+            alpha_dot, phi_dot, singular = self.alpha_dot, self.phi_dot, True
+        alpha_dot, phi_dot, speed_sat, accel_sat = self._limit(alpha_dot, phi_dot, j_alpha, j_phi)
+        alpha = self.alpha + alpha_dot * dt
+        phi = self.phi + phi_dot * dt
+        if abs(phi) > self.phi_limit:  # the workspace edge: stop ϕ there
+            phi = math.copysign(self.phi_limit, phi)
+            phi_dot = (phi - self.phi) / dt
+        self.alpha, self.phi, self.alpha_dot, self.phi_dot = alpha, phi, alpha_dot, phi_dot
+        theta = self.g.theta_jacobian_scalar(alpha, phi)[0]
+        half = theta + phi
+        return Command(alpha, phi, alpha_dot, phi_dot, theta, j_alpha, j_phi,
+                       alpha - HALF_PI - half, alpha - HALF_PI + half, self.u_dot[0],
+                       self.u_dot[1], singular, speed_sat, accel_sat)
+
+    def _limit(self, alpha_dot, phi_dot, j_alpha, j_phi):
+        """Clip motor speeds to the acceleration, then the speed limit; recover (α̇, ϕ̇)."""
+        c = self.c
+        wanted = _motor_speeds(alpha_dot, phi_dot, j_alpha, j_phi)
+        step = c.max_motor_accel * c.period
+        clipped = [min(max(w, p - step), p + step) for w, p in zip(wanted, self.u_dot)]
+        accel_sat = clipped != list(wanted)
+        limited = [min(max(u, -c.max_motor_speed), c.max_motor_speed) for u in clipped]
+        speed_sat = limited != clipped
+        self.u_dot = tuple(limited)
+        if not (accel_sat or speed_sat):
+            return alpha_dot, phi_dot, False, False
+        u1_dot, u2_dot = limited
+        alpha_dot = 0.5 * (u1_dot + u2_dot)
+        phi_dot = (0.5 * (u2_dot - u1_dot) - j_alpha * alpha_dot) / (1.0 + j_phi)
+        return alpha_dot, phi_dot, speed_sat, accel_sat
+
+
+def _motor_speeds(alpha_dot, phi_dot, j_alpha, j_phi):
+    """(u̇1, u̇2) = α̇ ∓ (Jα α̇ + (1 + Jϕ) ϕ̇), d/dt of ``Geometry.motor_angles``."""
+    half = j_alpha * alpha_dot + (1.0 + j_phi) * phi_dot
+    return alpha_dot - half, alpha_dot + half

@@ -1,0 +1,85 @@
+"""The trajectory window: the control grid, interpolation, beat frequency and validation."""
+import math
+
+import numpy as np
+import pytest
+
+from robur_control.waveforms import Periodic, PhaseClock, SinusoidShape
+from robur_control.window import JOINTS, NS, grid_start_ns, sample, validate
+
+PERIOD_NS = 1_000_000
+
+
+def wave():
+    return Periodic(SinusoidShape((0.4, 0.1), lag=(0.0, 0.3)), PhaseClock(4.0))
+
+
+def test_window_start_is_on_the_control_grid():
+    assert grid_start_ns(12_345_678, PERIOD_NS) == 13_000_000
+    assert grid_start_ns(13_000_000, PERIOD_NS) == 13_000_000
+
+
+def test_window_samples_and_interpolates_the_waveform():
+    window = sample(wave(), 13_000_000, 2 * PERIOD_NS, 200)
+    ticks = 13_000_000 / NS + np.arange(0, 380) * 1e-3
+    exact, exact_dot, _ = wave().evaluate(ticks)
+    got, got_dot, _ = window.evaluate(ticks)
+    assert np.abs(got - exact).max() < 1e-7
+    assert np.abs(got_dot - exact_dot).max() < 1e-3
+    grid = ticks[::2]
+    assert np.abs(window.evaluate(grid)[0] - wave().evaluate(grid)[0]).max() < 1e-15
+    assert window.covers(13_000_000) and window.covers(window.end_ns)
+    assert not window.covers(window.end_ns + 1)
+
+
+def test_beat_frequency_and_max_abs():
+    window = sample(wave(), 0, PERIOD_NS, 300)
+    assert window.beat_frequency(0) == pytest.approx(4.0, rel=1e-3)
+    assert window.max_abs() == pytest.approx([0.4, 0.1], rel=1e-4)
+    still = sample(Periodic(SinusoidShape((0.0, 0.0)), PhaseClock(4.0)), 0, PERIOD_NS, 300)
+    assert still.beat_frequency(0) == 0.0
+
+
+def good():
+    n = 5
+    return (list(JOINTS), [0.001 * i for i in range(n)], [[0.0, 0.0]] * n, [[0.0, 0.0]] * n,
+            [[]] * n)
+
+
+def test_a_good_window_passes_and_joint_order_is_resolved():
+    reason, order = validate(*good())
+    assert reason is None and order == [0, 1]
+    names, *rest = good()
+    assert validate(list(reversed(names)), *rest) == (None, [1, 0])
+
+
+@pytest.mark.parametrize('case, message', [
+    ('nan position', 'NaN or infinite value in positions'),
+    ('inf velocity', 'NaN or infinite value in velocities'),
+    ('empty', '0 point'),
+    ('non-monotonic', 'not increasing at point 3'),
+    ('wrong names', 'joint names'),
+    ('short positions', 'point 2 has 1 positions'),
+    ('no velocities', 'point 0 has 0 velocities'),
+    ('negative time', 'not negative'),
+])
+def test_bad_windows_are_rejected_with_a_reason(case, message):
+    names, times, positions, velocities, accelerations = good()
+    if case == 'nan position':
+        positions[1] = [math.nan, 0.0]
+    elif case == 'inf velocity':
+        velocities[4] = [0.0, math.inf]
+    elif case == 'empty':
+        times, positions, velocities, accelerations = [], [], [], []
+    elif case == 'non-monotonic':
+        times[3] = times[2]
+    elif case == 'wrong names':
+        names = ['dihedral', 'wrist']
+    elif case == 'short positions':
+        positions[2] = [0.0]
+    elif case == 'no velocities':
+        velocities = [[]] * len(times)
+    elif case == 'negative time':
+        times[0] = -0.1
+    reason, order = validate(names, times, positions, velocities, accelerations)
+    assert order is None and message in reason
