@@ -18,12 +18,15 @@ what follows from it is ratios:
   b/a = 0.6, for that headroom, at the cost of amplitudes ≈ 10% above the
   figure's reading.
 - L/b = 2.78 (≈ 2.8, the ratio at which DESIGN.md quotes the 4-13% second
-  harmonic): L > 2b keeps the root of eq (5) real for every ϕ, and 1 + Jϕ ≥
-  1 − b/a = 0.4 everywhere, so the workspace is the whole half-phase domain
-  |ϕ| ≤ π/2 (``DEFAULT_GEOMETRY.phi_max``, computed).
-- Scale: a 0.5 kg bird with a 0.5-1 m span has a shoulder box a few centimetres
-  wide; a 30 mm output link and 18 mm cranks fit between the two motor pairs
-  (four 100 g motors) and keep λ ≈ 50 ± 12 mm.
+  harmonic). Over the whole half-phase domain |ϕ| ≤ π/2 the margins stay
+  clear of zero: root ≥ L − 2b = 14 mm (L > 2b keeps eq 5's root real for
+  every ϕ), reach ≥ 2(a − b) = 24 mm, 1 + Jϕ ≥ 1 − b/a = 0.4, so
+  ``DEFAULT_GEOMETRY.phi_max`` (computed) is π/2, the domain itself. A
+  geometry with b/a = 0.6 needs L/b ≥ 1.55 to cover even |ϕ| ≤ 45°.
+- Scale: the paper gives no lengths; a few centimetres suit the shoulder of a
+  0.5 kg, 0.5-1 m span bird carrying four 100 g motors. Angles depend only on
+  b/a and L/b; lengths enter λ and the root and reach margins (metres), and
+  the inertias the simulator attaches to the links.
 """
 from robur_kinematics.gears import incidence_from_rear, rear_for_incidence
 from robur_kinematics.geometry import Geometry, Margins

@@ -78,3 +78,14 @@ def test_margins_match_their_definitions(rng):
     np.testing.assert_allclose(monotonic, 1 + g.jacobian(alpha, phi)[1])
     # For b < a and L > 2b every margin has a floor: the reach one is 2(a − b|sin ϕ|).
     assert (reach >= 2 * (g.a - g.b * np.abs(np.sin(phi))) - 1e-15).all()
+
+
+def test_default_margin_floors_over_the_whole_domain():
+    """The floors the package docstring quotes: L − 2b, 2(a − b), 1 − b/a."""
+    g = DEFAULT_GEOMETRY
+    alpha = np.linspace(0.0, 2.0 * math.pi, 4001)[:, None]
+    phi = np.linspace(-math.pi / 2, math.pi / 2, 1001)[None, :]
+    root, reach, monotonic = (float(np.min(m)) for m in g.margins(alpha, phi))
+    assert root == pytest.approx(g.L - 2 * g.b, abs=1e-15)
+    assert reach == pytest.approx(2 * (g.a - g.b), abs=1e-15)
+    assert monotonic == pytest.approx(1 - g.b / g.a, abs=1e-12)

@@ -37,7 +37,7 @@ def test_fused_path_chunks_large_and_odd_shapes(rng):
 def test_import_does_not_pull_in_rclpy_or_matplotlib():
     root = pathlib.Path(robur_kinematics.__file__).resolve().parents[1]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root), os.environ.get('PYTHONPATH', '')]))
-    code = ('import sys, robur_kinematics; '
+    code = ('import sys, robur_kinematics, robur_kinematics.reports, robur_kinematics.__main__; '
             'print(robur_kinematics.__file__); '
             'print(sorted(m for m in sys.modules if m.split(".")[0] in ("rclpy", "matplotlib")))')
     out = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
