@@ -1,4 +1,5 @@
 """pytest plugin: a ROS_DOMAIN_ID per test session, a fresh rclpy context per test."""
+import importlib
 import os
 
 import pytest
@@ -11,6 +12,24 @@ def pytest_configure(config):
     # start inherits the domain and stays on this machine.
     os.environ['ROS_DOMAIN_ID'] = str(session_domain_id())
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    _import_workspace_packages()
+
+
+WORKSPACE_PACKAGES = ('robur_kinematics', 'robur_control', 'robur_hw_sim', 'robur_bringup')
+
+
+def _import_workspace_packages():
+    """Import the real packages before collection.
+
+    importlib mode names ``robur_control/test/test_x.py`` ``robur_control.test.test_x`` and
+    would otherwise import the ament folder ``robur_control/`` as an empty namespace package
+    of that name, shadowing the installed package for every test that follows.
+    """
+    for name in WORKSPACE_PACKAGES:
+        try:
+            importlib.import_module(name)
+        except Exception:  # noqa: BLE001 - not built or broken: its own tests report it
+            pass
 
 
 def pytest_report_header(config):
