@@ -25,7 +25,10 @@ demo: build
 	@$(ENV) && robur demo
 
 bench: build
-	@$(ENV) && for b in bench/bench_*.py; do echo "== $$b"; python "$$b"; done
+	@mkdir -p bench/out && rm -f bench/out/results.jsonl
+	@$(ENV) && export ROBUR_BENCH_OUT=$(CURDIR)/bench/out/results.jsonl && \
+	  for b in bench/bench_*.py; do echo "== $$b"; python "$$b"; done && \
+	  python bench/summary.py
 
 clean:
 	rm -rf build install log .venv .pytest_cache bench/out demo_out

@@ -9,6 +9,7 @@ scalar fast path ≤ 1.5 µs per (θ, Jα, Jϕ).
 import time
 
 import numpy as np
+from benchlib import report
 
 from robur_kinematics import DEFAULT_GEOMETRY as G
 
@@ -59,10 +60,7 @@ def main():
          'per-point loop of numpy API', f'{api_s * 1e6:.2f}',
          f'{api_s / loop_s:.1f}x', '<= 1.5 us'),
     ]
-    header = ('measure', 'value', 'baseline', 'baseline value', 'ratio', 'target')
-    widths = [max(len(str(r[i])) for r in (header, *rows)) for i in range(len(header))]
-    for row in (header, *rows):
-        print('  '.join(str(c).ljust(w) for c, w in zip(row, widths)))
+    report('kinematics', rows)
     print(f'ok: vector {vector >= 5e6 and vector * loop_s >= 4}, scalar {loop_s <= 1.5e-6}')
 
 
