@@ -1,0 +1,172 @@
+"""Quasi-steady blade-element (strip) aerodynamics of one flapping wing in forward flight.
+
+Each strip at span station r (from the dihedral hinge) sees the flight speed U along
+its chord and the plunge velocity w = r θ̇ normal to the wing plane (the dihedral
+axis is longitudinal, so flapping does not tilt U out of the chord). The effective
+angle of attack is α_e = β − atan2(w, U), β = β0 + incidence the geometric pitch.
+Lift ⟂ and drag ∥ to the relative wind, dynamic pressure ½ρ(U² + w²):
+
+    F_z = q c dr (C_L U − C_D w)/V   (normal to the wing, opposes the stroke)
+    F_x = −q c dr (C_L w + C_D U)/V  (thrust, chordwise forward)
+
+Flap moment about the hinge Σ r F_z; pitch moment about the incidence axis at
+``pitch_axis``·c: the normal force acts at the centre of pressure (c/4 attached,
+c/2 stalled), plus the quasi-steady pitch-rate damping −(π/16) ρ U c³ ω dr.
+
+C_L = a α_e attached, a = 2π/(1 + 2/AR) (finite wing, AR = span²/area), blended with
+a smooth sigmoid (width ``stall_width``) past ``stall_angle`` into the flat plate
+2 sin α cos α; C_D = C_D0 + C_L²/(π e AR) attached, 2 sin²α stalled. No wake, no
+added mass: the quasi-steady assumption (reduced frequency k = π f c̄ / U ≈ 0.3 at
+10 m/s, 4 Hz: first-order adequate, DESIGN.md's own estimate is of this kind).
+
+Why a hover model underestimates: without U the only dynamic pressure is the
+flapping one, ½ρ(rθ̇)², and the normal force grows as w|w|; in forward flight
+F_z ≈ ½ρ U c a (β U − w), so the stroke-opposing force is linear in w with a slope
+∝ U: at 10 m/s against tip plunge speeds of about 4 m/s the stroke meets roughly
+U/w ≈ 2-3 times the resistance, and lifting the weight at every section adds the
+β-term's work.
+
+Defaults: the paper's 0.5 kg bird and DESIGN.md's check case (0.8 m span, 0.2 m²
+for both wings, so one wing 0.4 m × 0.1 m², elliptic chord).
+"""
+import math
+from dataclasses import dataclass
+
+G = 9.81
+
+
+@dataclass(frozen=True)
+class AeroParams:
+    """Wing and air constants, SI (angles in rad)."""
+
+    span: float = 0.8            # m, tip to tip (both wings) [DESIGN.md s. 2]
+    area: float = 0.2            # m², both wings [DESIGN.md s. 2]
+    air_density: float = 1.225   # kg/m³, ISA sea level
+    flight_speed: float = 10.0   # m/s, the regime's forward speed
+    stall_angle: float = math.radians(15.0)
+    stall_width: float = math.radians(3.0)
+    cd0: float = 0.02            # profile drag coefficient of a thin cambered membrane
+    oswald: float = 0.85         # span efficiency e
+    pitch_axis: float = 0.25     # incidence axis, fraction of chord from the leading edge
+    mean_pitch: float = 0.0      # rad, β0: trimmed incidence (``trim_mean_pitch``)
+    strips: int = 8
+    mass: float = 0.5            # kg, the bird (for the trim)
+
+    @property
+    def aspect_ratio(self):
+        return self.span * self.span / self.area
+
+    @property
+    def lift_slope(self):
+        return 2.0 * math.pi / (1.0 + 2.0 / self.aspect_ratio)
+
+    def validate(self):
+        for name in ('span', 'area', 'air_density', 'stall_angle', 'stall_width', 'oswald',
+                     'strips', 'mass'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f'aero parameter {name} must be finite and > 0, got {value!r}')
+        for name in ('flight_speed', 'cd0', 'pitch_axis'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f'aero parameter {name} must be finite and ≥ 0, got {value!r}')
+        if not (self.pitch_axis <= 1.0 and abs(self.mean_pitch) < 0.5 * math.pi):
+            raise ValueError('aero parameters: pitch_axis must be ≤ 1 (fraction of chord) and '
+                             '|mean_pitch| < π/2')
+        return self
+
+
+class WingAero:
+    """Strip model of ONE wing; ``loads`` returns its flap and pitch moments."""
+
+    def __init__(self, params):
+        self.params = params.validate()
+        semi = 0.5 * params.span
+        root_chord = 4.0 * (0.5 * params.area) / (math.pi * semi)   # elliptic planform
+        n = int(params.strips)
+        dr = semi / n
+        # Midpoint strips: (r, c, c dr, r c dr, c² dr, c³ dr).
+        self._strips = []
+        for j in range(n):
+            r = (j + 0.5) * dr
+            c = root_chord * math.sqrt(1.0 - (r / semi) ** 2)
+            self._strips.append((r, c * dr, r * c * dr, c * c * dr, c * c * c * dr))
+        self._half_rho = 0.5 * params.air_density
+        self._k_induced = 1.0 / (math.pi * params.oswald * params.aspect_ratio)
+
+    def coefficients(self, aoa):
+        """(C_L, C_D, stall blend σ ∈ [0, 1]) at effective angle of attack ``aoa`` (rad)."""
+        p = self.params
+        x = (abs(aoa) - p.stall_angle) / p.stall_width
+        sigma = 1.0 / (1.0 + math.exp(-x)) if x > -30.0 else 0.0
+        attached = p.lift_slope * aoa
+        sn, cs = math.sin(aoa), math.cos(aoa)
+        cl = (1.0 - sigma) * attached + sigma * 2.0 * sn * cs
+        cd = ((1.0 - sigma) * (p.cd0 + self._k_induced * attached * attached)
+              + sigma * (p.cd0 + 2.0 * sn * sn))
+        return cl, cd, sigma
+
+    def loads(self, theta, theta_dot, incidence, incidence_dot):
+        """(flap moment, pitch moment, vertical force, thrust) of one wing, SI.
+
+        Moments act about the dihedral hinge (positive raises the wing, θ positive up)
+        and the incidence axis (positive pitches nose up).
+        """
+        p = self.params
+        speed = p.flight_speed
+        beta = p.mean_pitch + incidence
+        half_rho = self._half_rho
+        flap = pitch = normal = thrust = 0.0
+        for r, c_dr, rc_dr, c2_dr, c3_dr in self._strips:
+            w = r * theta_dot
+            v2 = speed * speed + w * w
+            if v2 < 1e-12:
+                continue
+            v = math.sqrt(v2)
+            cl, cd, sigma = self.coefficients(beta - math.atan2(w, speed))
+            q = half_rho * v
+            fz = q * (cl * speed - cd * w)
+            fx = -q * (cl * w + cd * speed)
+            flap += fz * rc_dr
+            normal += fz * c_dr
+            thrust += fx * c_dr
+            arm = 0.25 + 0.25 * sigma - p.pitch_axis
+            pitch -= arm * fz * c2_dr + (math.pi / 16.0) * p.air_density * speed * incidence_dot * c3_dr
+        return flap, pitch, normal * math.cos(theta), thrust
+
+
+def cycle_average(wing, amplitude, frequency, samples=400, incidence_amplitude=0.0,
+                  incidence_lead=0.5 * math.pi):
+    """Means over one beat of θ = A sin ωt (both wings): power, lift, thrust; peak |flap moment|.
+
+    Returns dict(power W, lift N, thrust N, peak_moment N·m per wing root). Incidence
+    follows I sin(ωt + lead) (pitching down on the downstroke for lead = π/2).
+    """
+    omega = 2.0 * math.pi * frequency
+    power = lift = thrust = peak = 0.0
+    for k in range(samples):
+        t = k / (samples * frequency)
+        theta = amplitude * math.sin(omega * t)
+        theta_dot = amplitude * omega * math.cos(omega * t)
+        inc = incidence_amplitude * math.sin(omega * t + incidence_lead)
+        inc_dot = incidence_amplitude * omega * math.cos(omega * t + incidence_lead)
+        flap, _, vertical, fx = wing.loads(theta, theta_dot, inc, inc_dot)
+        power -= 2.0 * flap * theta_dot
+        lift += 2.0 * vertical
+        thrust += 2.0 * fx
+        peak = max(peak, abs(flap))
+    return {'power': power / samples, 'lift': lift / samples, 'thrust': thrust / samples,
+            'peak_moment': peak}
+
+
+def trim_mean_pitch(params, amplitude, frequency, **kwargs):
+    """β0 (rad) at which the beat-mean lift of both wings equals the weight (bisection)."""
+    from dataclasses import replace
+    weight = params.mass * G
+    lo, hi = math.radians(-10.0), math.radians(20.0)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lift = cycle_average(WingAero(replace(params, mean_pitch=mid)), amplitude, frequency,
+                             samples=120, **kwargs)['lift']
+        lo, hi = (mid, hi) if lift < weight else (lo, mid)
+    return 0.5 * (lo + hi)

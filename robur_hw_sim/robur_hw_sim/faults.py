@@ -1,0 +1,201 @@
+"""Drive supervision: arming, command watchdog, trips to a safe stop, injectable faults.
+
+Evaluated once per control tick on a ``Plant``. Safe states: a disarmed drive HOLDs
+its position with the bounded ``hold_current``; a drive that trips is switched OFF
+(no current), and a trip or a watchdog timeout disarms all four, so moving again is
+an explicit ``arm(True)``. Fault codes are plain ints (``Fault``) whose values match
+robur_msgs/DriveStatus FAULT_* (the node maps them by name).
+"""
+import enum
+import math
+from dataclasses import dataclass
+
+from robur_hw_sim.drive import ACTIVE, HOLD, OFF
+
+
+class Fault(enum.IntEnum):
+    NONE = 0
+    OVER_TEMPERATURE = 1
+    OVER_CURRENT = 2
+    WATCHDOG = 3
+    STUCK = 4
+    UNDER_VOLTAGE = 5
+    TRIPPED = 6
+    ENCODER = 7
+
+
+class Injection(enum.IntEnum):
+    CLEAR = 0
+    ENCODER_NOISE = 1
+    ENCODER_DROPOUT = 2
+    STUCK = 3
+    SUPPLY_SAG = 4
+    TRIP = 5
+
+
+@dataclass(frozen=True)
+class FaultParams:
+    watchdog_timeout: float = 0.05     # s of sim time without a valid command
+    overcurrent_time: float = 0.5      # s at the current limit before tripping
+    following_error: float = 0.3       # rad: a rotor this far behind its setpoint ...
+    stuck_time: float = 0.1            # s ... for this long is stuck
+    encoder_missed: int = 50           # consecutive missing encoder samples
+    min_voltage: float = 12.0          # V, under-voltage trip (3.0 V/cell on 4S)
+
+    def validate(self):
+        for name in ('watchdog_timeout', 'overcurrent_time', 'following_error', 'stuck_time',
+                     'encoder_missed', 'min_voltage'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f'fault parameter {name} must be finite and > 0, got {value!r}')
+        return self
+
+
+class Supervisor:
+    """Arming state and fault logic of the four drives of ``plant``."""
+
+    def __init__(self, plant, params=None):
+        self.plant = plant
+        self.params = (params or FaultParams()).validate()
+        self.armed = False
+        self.faults = [Fault.NONE] * 4
+        self.tripped = [False] * 4          # injected TRIP still active
+        self.last_command = None            # sim time of the last valid command
+        self._limited_since = [None] * 4
+        self._lagging_since = [None] * 4
+        self.watchdog_events = 0
+        self.fault_events = 0
+        self.supply = plant.params.drive.supply_voltage
+
+    # -- commands and arming -----------------------------------------------------
+
+    def command(self, setpoints, t):
+        """Valid setpoints [(u, u̇, τ_ff)] × 4 stamped t: feed the watchdog, latch if armed."""
+        self.last_command = t
+        if self.armed:
+            for drive, (u, w, tau) in zip(self.plant.drives, setpoints):
+                drive.command(u, w, t, tau)
+
+    def arm(self, on, t):
+        """Arm or disarm; returns (success, message). Arming clears latched faults."""
+        drives = self.plant.drives
+        if not on:
+            self._disarm()
+            return True, 'disarmed'
+        blocker = self._arm_blocker()
+        if blocker:
+            return False, blocker
+        self.faults = [Fault.NONE] * 4
+        self._limited_since = [None] * 4
+        self._lagging_since = [None] * 4
+        for k, drive in enumerate(drives):
+            # Start from where the rotor is: no jump to a stale setpoint.
+            drive.command(drive.enc, 0.0, t)
+            drive.set_mode(ACTIVE)
+        self.last_command = t
+        self.armed = True
+        return True, 'armed'
+
+    def _arm_blocker(self):
+        p = self.plant
+        hot = [k for k in range(4) if p.temperature[k] > p.params.thermal.reset]
+        if hot:
+            return f'motor_{hot[0] + 1} winding at {p.temperature[hot[0]]:.1f} °C, above the ' \
+                   f're-arm limit {p.params.thermal.reset:g} °C'
+        if any(self.tripped):
+            return f'motor_{self.tripped.index(True) + 1} is tripped (clear the injected fault)'
+        if any(s is not None for s in p.stuck):
+            return 'a motor is stuck (clear the injected fault)'
+        if self.supply < self.params.min_voltage:
+            return f'supply {self.supply:.2f} V below the minimum {self.params.min_voltage:g} V'
+        return ''
+
+    def _disarm(self):
+        self.armed = False
+        for drive in self.plant.drives:
+            if drive.mode != OFF:
+                drive.set_mode(HOLD)
+
+    def _trip(self, k, fault):
+        """Safe stop: drive k torque off with its fault code; the others hold."""
+        if self.faults[k] == Fault.NONE:
+            self.fault_events += 1
+        self.faults[k] = fault
+        self.plant.drives[k].set_mode(OFF)
+        self._disarm()
+
+    # -- injection ---------------------------------------------------------------
+
+    def inject(self, k, kind, value):
+        """Inject (or CLEAR) a fault on motor k (0..3); returns (success, message)."""
+        kind = Injection(kind)
+        drive = self.plant.drives[k]
+        if kind == Injection.CLEAR:
+            drive.noise = drive.dropout = 0.0
+            self.plant.set_stuck(k, False)
+            self.tripped[k] = False
+            if drive.mode == OFF:
+                drive.set_mode(HOLD)
+        elif kind == Injection.ENCODER_NOISE:
+            if not (math.isfinite(value) and value >= 0.0):
+                return False, 'encoder noise must be a finite standard deviation ≥ 0 rad'
+            drive.noise = value
+        elif kind == Injection.ENCODER_DROPOUT:
+            if not (0.0 <= value <= 1.0):
+                return False, 'encoder dropout must be a probability in [0, 1]'
+            drive.dropout = value
+        elif kind == Injection.STUCK:
+            self.plant.set_stuck(k, True)
+        elif kind == Injection.SUPPLY_SAG:
+            if not (math.isfinite(value) and value >= 0.0):
+                return False, 'supply voltage must be finite and ≥ 0 V'
+            self.supply = value
+            for d in self.plant.drives:
+                d.bus = value
+        elif kind == Injection.TRIP:
+            self.tripped[k] = True
+            self._trip(k, Fault.TRIPPED)
+        return True, f'{kind.name.lower()} on motor_{k + 1}'
+
+    # -- per-tick checks ---------------------------------------------------------
+
+    def check(self, t):
+        """Run the watchdog and trip checks at sim time t (once per control tick)."""
+        p = self.params
+        plant = self.plant
+        if self.armed and (self.last_command is None or t - self.last_command > p.watchdog_timeout):
+            self.watchdog_events += 1
+            self.faults = [f or Fault.WATCHDOG for f in self.faults]
+            self._disarm()
+        if self.supply < p.min_voltage:
+            for k in range(4):
+                if self.faults[k] != Fault.UNDER_VOLTAGE:
+                    self._trip(k, Fault.UNDER_VOLTAGE)
+        for k, drive in enumerate(plant.drives):
+            if drive.mode == OFF:
+                continue
+            if plant.temperature[k] >= plant.params.thermal.trip:
+                self._trip(k, Fault.OVER_TEMPERATURE)
+            elif drive.missed >= p.encoder_missed:
+                self._trip(k, Fault.ENCODER)
+            elif self._held(self._limited_since, k, drive.limited, t, p.overcurrent_time):
+                self._trip(k, Fault.OVER_CURRENT)
+            elif self._held(self._lagging_since, k, self._lagging(drive, t), t, p.stuck_time):
+                self._trip(k, Fault.STUCK)
+
+    def _lagging(self, drive, t):
+        if drive.mode == ACTIVE:
+            target = drive.u_cmd + drive.w_cmd * (t - drive.t_cmd)
+        else:
+            target = drive.u_hold
+        return abs(target - drive.enc) > self.params.following_error
+
+    @staticmethod
+    def _held(since, k, condition, t, duration):
+        """True once ``condition`` has held continuously for ``duration`` (s)."""
+        if not condition:
+            since[k] = None
+            return False
+        if since[k] is None:
+            since[k] = t
+        return t - since[k] >= duration

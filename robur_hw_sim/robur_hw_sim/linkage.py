@@ -1,0 +1,135 @@
+"""Lagrangian dynamics of the two belt-coupled parallel mechanisms (front: dihedral, rear: incidence).
+
+Where the motors sit (the one place this reading is made). DESIGN.md section 2: the
+motor angles u1, u2 are the joint angles of J3/J4, the crank relative to the output
+link a. The suite's convention is that the drives report u = g.motor_angles(α, ϕ), so
+the encoders measure crank-relative-to-link angles, which is only true if the motors
+ride on the output links: the stator (mass ``motor_mass``) sits at J3/J4, a distance
+a from the wing pivot, and turns with the link; the torque acts between link and
+crank. Link 1 turns at +θ̇, link 2 at −θ̇ (u1 = α1 − π/2 − θ, u2 = α2 − π/2 + θ), and
+the rotor, geared by N, turns at ω_r1 = N u̇1 + θ̇, ω_r2 = N u̇2 − θ̇ in absolute terms.
+
+Generalised coordinates q = (α, ϕ) per mechanism, where θ(α, ϕ) is explicit (eq 4-5);
+the map to the motor angles u1,2 = (α − π/2) ∓ (θ + ϕ) is exact, so integrating in
+(α, ϕ) is integrating in u. Kinetic energy per mechanism, with s = θ̇ + ϕ̇ and
+c = N s − θ̇ = (N − 1)θ̇ + N ϕ̇:
+
+    T_rot = ½ J_r (ω_r1² + ω_r2²) = J_r (N² α̇² + c²)
+
+and for both mechanisms' wing-side bodies T_wing = ½ θ̇ᵀ W θ̇ with θ̇ = (θ̇_f, θ̇_r):
+W holds the two wings' flap inertia and the riding stators on the front diagonal,
+the stators and the wings' pitch inertia through the conical gear (incidence =
+k_f θ_f + k_r θ_r, linear in both robur_kinematics modes) on the rear, and the gear's
+cross term k_f k_r I_pitch off the diagonal. The light cranks b and coupler L are
+neglected (a few grams at 18-50 mm: < 1e-6 kg·m², under 1% of N² J_r).
+
+With g = (Jα, Jϕ) and e = ((N − 1)Jα, (N − 1)Jϕ + N):
+    M_m = 2 J_r (diag(N², 0) + e eᵀ) + W_mm g gᵀ   (plus W_fr coupling the two),
+    p = M q̇,   ∂T/∂q_m = Θ_m (H q̇_m),   Θ_m = 2 J_r (N − 1) c_m + (W θ̇)_m,
+H the Hessian of θ. Generalised forces of the motor torques: Q = (∂u/∂q)ᵀ τ with
+∂u1/∂q = (1 − Jα, −(1 + Jϕ)), ∂u2/∂q = (1 + Jα, 1 + Jϕ); of a torque on θ: Q_θ g.
+
+``kinetic_energy_direct`` is the second formulation the tests hold this against
+(body velocities from robur_kinematics, no mass matrix).
+"""
+import math
+from dataclasses import dataclass
+
+from robur_kinematics.gears import incidence_from_rear
+
+HALF_PI = 0.5 * math.pi
+
+
+def theta_derivatives(a, b, L, alpha, phi):
+    """(θ, Jα, Jϕ, θαα, θαϕ, θϕϕ) at one point, plain ``math`` (eq 4, 5, 10 and their derivatives).
+
+    The formulas of ``robur_kinematics.Geometry.hessian``, fused into one scalar pass
+    for the physics loop (robur_kinematics has no scalar Hessian); the tests compare
+    both.
+    """
+    b2 = 2.0 * b
+    s, c = math.sin(alpha), math.cos(alpha)
+    sp, cp = math.sin(phi), math.cos(phi)
+    u, v, r, t = b2 * c * sp, b2 * s * sp, b2 * c * cp, b2 * s * cp
+    root = math.sqrt(L * L - u * u)
+    cube = L * L / (root * root * root)
+    l_a = u * (1.0 + v / root)
+    l_p = t - u * r / root
+    uu = u * u / root - v
+    w = (L - (root + v)) * (0.5 / a)
+    cos_t = math.sqrt(1.0 - w * w)
+    first = -0.5 / (a * cos_t)
+    second = w / (4.0 * a * a * cos_t * cos_t * cos_t)
+    return (math.asin(w), first * l_a, first * l_p,
+            first * (uu - v * v * cube) + second * l_a * l_a,
+            first * (r + u * t / root + v * r * cube) + second * l_a * l_p,
+            first * (uu - r * r * cube) + second * l_p * l_p)
+
+
+def gear_partials(mode, ratio):
+    """(k_f, k_r): incidence = k_f θ_front + k_r θ_rear for the robur_kinematics gear relation.
+
+    Both modes are linear, so two evaluations give the exact partials.
+    """
+    zero = incidence_from_rear(0.0, 0.0, mode, ratio)
+    return (incidence_from_rear(1.0, 0.0, mode, ratio) - zero,
+            incidence_from_rear(0.0, 1.0, mode, ratio) - zero)
+
+
+@dataclass(frozen=True)
+class InertiaParams:
+    """Inertias of the wing side, SI.
+
+    wing_flap: one wing about the dihedral (flap) axis, 25 g wing ≈ 1.3e-3 kg·m²
+    (DESIGN.md section 2). wing_pitch: one wing about its incidence axis at c/4,
+    m c̄²·7/48 for a 25 g plate of mean chord 0.25 m (≈ 2.3e-4). motor_mass: motor +
+    gear riding on each output link at distance a (100 g, the paper). stator: its own
+    inertia about its axis (≈ ½ m r², 70 g at 14 mm). link: one output link a about its
+    pivot (10 g aluminium arm, m a²/3).
+    """
+
+    wing_flap: float = 1.3e-3
+    wing_pitch: float = 2.3e-4
+    motor_mass: float = 0.100
+    stator: float = 7.0e-6
+    link: float = 3.0e-6
+
+
+def wing_side_inertia(inertia, a, k_f, k_r):
+    """(W_ff, W_fr, W_rr): T_wing = ½ θ̇ᵀ W θ̇ for both wings (belt-rigid, identical motion).
+
+    Each mechanism carries two output links, each with a riding motor; the front links
+    carry the wings' flap inertia; the incidence gear adds I_pitch (k_f θ̇_f + k_r θ̇_r)².
+    """
+    riding = 2.0 * (inertia.link + inertia.stator + inertia.motor_mass * a * a)
+    pitch = 2.0 * inertia.wing_pitch
+    return (riding + 2.0 * inertia.wing_flap + k_f * k_f * pitch,
+            k_f * k_r * pitch,
+            riding + k_r * k_r * pitch)
+
+
+def kinetic_energy_direct(geometry, j_rotor, ratio, w, q, q_dot):
+    """T from body velocities (the second formulation): rotors, links, wings.
+
+    q = (α_f, ϕ_f, α_r, ϕ_r), q_dot its rate; w = (W_ff, W_fr, W_rr). Uses
+    robur_kinematics' theta_dot and motor_velocities, no mass matrix.
+    """
+    total = 0.0
+    theta_dots = []
+    for m in (0, 1):
+        alpha, phi = q[2 * m], q[2 * m + 1]
+        alpha_dot, phi_dot = q_dot[2 * m], q_dot[2 * m + 1]
+        theta_dot = float(geometry.theta_dot(alpha, phi, alpha_dot, phi_dot))
+        u1_dot, u2_dot = (float(x) for x in geometry.motor_velocities(alpha, phi, alpha_dot,
+                                                                      phi_dot))
+        rotor1, rotor2 = ratio * u1_dot + theta_dot, ratio * u2_dot - theta_dot
+        total += 0.5 * j_rotor * (rotor1 * rotor1 + rotor2 * rotor2)
+        theta_dots.append(theta_dot)
+    tf, tr = theta_dots
+    return total + 0.5 * (w[0] * tf * tf + 2.0 * w[1] * tf * tr + w[2] * tr * tr)
+
+
+def motor_angles(alpha, phi, theta):
+    """(u1, u2) = (α − π/2) ∓ (θ + ϕ), scalar (section 3)."""
+    half = theta + phi
+    return alpha - HALF_PI - half, alpha - HALF_PI + half

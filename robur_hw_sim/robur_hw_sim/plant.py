@@ -1,0 +1,322 @@
+"""The whole plant: two parallel mechanisms, four drives, wing inertia and aerodynamics.
+
+Mechanics (``linkage`` has the Lagrangian): q = (α_f, ϕ_f, α_r, ϕ_r), momenta p = M(q) q̇,
+integrated with the generalised Störmer-Verlet (leapfrog) method for the
+non-separable Hamiltonian H = ½ pᵀ M(q)⁻¹ p, the external forces Q (drive torques,
+friction, aerodynamics, held over the step) applied as two half kicks:
+
+    p½   = p + h/2 (Q + ∂T/∂q(q, v½)),      v½ = M(q)⁻¹ p½          (2 fixed-point sweeps)
+    q'   = q + h/2 (M(q)⁻¹ + M(q')⁻¹) p½                           (one predictor sweep)
+    p'   = p½ + h/2 (Q + ∂T/∂q(q', M(q')⁻¹ p½))
+
+Second order, time-reversible and symplectic up to the O(h³) per-step residual of the
+truncated sweeps (the predictor of M(q') uses J + H Δq, the Jacobian's Taylor step):
+the energy tests bound the drift this leaves. One evaluation of θ, J and H per
+mechanism per step.
+
+Energy bookkeeping (J, since construction): ``e_elec`` = Σ∫V i dt from the bus,
+``e_copper`` = Σ∫R i² dt, ``e_friction`` = Σ loss·Δu (bearings, gear), ``e_aero`` =
+work done on the air, ``e_brake`` = energy a stuck rotor absorbs;
+``kinetic_energy`` and ``magnetic_energy`` are state functions. ``energy_residual``
+= e_elec − (ΔT + ΔE_mag + losses + aero).
+
+Aerodynamics may be evaluated every ``aero_every`` physics steps (default 10, the
+1 kHz control rate): the moments are held in between, and their work is still
+booked per step as Q_θ·Δθ, so the balance stays exact in form; the tests show the
+aero work changes < 1% against evaluating every step.
+"""
+import math
+import random
+from dataclasses import dataclass, field
+
+from robur_kinematics import DEFAULT_GEOMETRY
+from robur_kinematics.gears import DEFAULT_MODE, DEFAULT_RATIO
+
+from robur_hw_sim.aero import AeroParams, WingAero
+from robur_hw_sim.drive import Drive, DriveParams
+from robur_hw_sim.linkage import (InertiaParams, gear_partials, motor_angles, theta_derivatives,
+                                  wing_side_inertia)
+from robur_hw_sim.thermal import ThermalParams, winding_temperature
+
+HALF_PI = 0.5 * math.pi
+_BAUMGARTE = 0.2    # fraction of a stuck rotor's position drift removed per step
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    geometry: object = DEFAULT_GEOMETRY
+    drive: DriveParams = field(default_factory=DriveParams)
+    inertia: InertiaParams = field(default_factory=InertiaParams)
+    aero: AeroParams = field(default_factory=AeroParams)
+    thermal: ThermalParams = field(default_factory=ThermalParams)
+    physics_rate: float = 10000.0     # Hz (≥ 5 kHz)
+    aero_enabled: bool = True
+    aero_every: int = 10
+    gear_mode: str = DEFAULT_MODE
+    gear_ratio: float = DEFAULT_RATIO
+    seed: int = 1
+
+    def validate(self):
+        if not (math.isfinite(self.physics_rate) and self.physics_rate >= 5000.0):
+            raise ValueError(f'physics_rate must be ≥ 5000 Hz, got {self.physics_rate}')
+        if int(self.aero_every) != self.aero_every or self.aero_every < 1:
+            raise ValueError(f'aero_every must be a positive integer, got {self.aero_every}')
+        self.drive.validate()
+        self.aero.validate()
+        self.thermal.validate()
+        gear_partials(self.gear_mode, self.gear_ratio)
+        return self
+
+
+class Plant:
+    """Two mechanisms + four drives (motor_1..4 = front u1, u2, rear u1, u2)."""
+
+    def __init__(self, params=None, alpha=(HALF_PI, HALF_PI), phi=(0.0, 0.0)):
+        self.params = params = (params or PlantParams()).validate()
+        g = params.geometry
+        self._abl = (g.a, g.b, g.L)
+        d = params.drive
+        self.h = 1.0 / params.physics_rate
+        n = d.gear_ratio
+        self._c = (2.0 * d.j_rotor, n * n, n - 1.0, n)
+        self.k_gear = gear_partials(params.gear_mode, params.gear_ratio)
+        self.w = wing_side_inertia(params.inertia, g.a, *self.k_gear)
+        self.wing = WingAero(params.aero) if params.aero_enabled else None
+        self.rng = random.Random(params.seed)
+        self.t = 0.0
+        self.steps = 0
+        self.q = [float(alpha[0]), float(phi[0]), float(alpha[1]), float(phi[1])]
+        self.kin = [theta_derivatives(*self._abl, self.q[2 * m], self.q[2 * m + 1]) for m in (0, 1)]
+        self.conf = [self._config(m, self.kin[m][1], self.kin[m][2]) for m in (0, 1)]
+        self.v = [0.0] * 4
+        self.p = [0.0] * 4
+        self.theta_dot = [0.0, 0.0]
+        self.u = [0.0] * 4
+        self.u_dot = [0.0] * 4
+        self._motor_state()
+        self.drives = [Drive(d, self.h, self.u[k], self.rng) for k in range(4)]
+        self.stuck = [None] * 4
+        self.q_theta = [0.0, 0.0]          # held aerodynamic torques on θ_f, θ_r (N·m)
+        self.aero_out = (0.0, 0.0, 0.0, 0.0)
+        self.temperature = [params.thermal.ambient] * 4
+        self._copper_mark = [0.0] * 4
+        self.e_friction = self.e_aero = self.e_brake = 0.0
+        self.e_kinetic0 = self.kinetic_energy
+        self.e_magnetic0 = 0.0
+
+    # -- configuration-dependent algebra ---------------------------------------------
+
+    def _config(self, m, ja, jp):
+        """(A⁻¹ entries i11, i12, i22, y = A⁻¹g, d = g·y) of mechanism m's own block."""
+        two_jr, n2, nm1, n = self._c
+        wmm = self.w[0] if m == 0 else self.w[2]
+        e1, e2 = nm1 * ja, nm1 * jp + n
+        a11 = two_jr * (n2 + e1 * e1) + wmm * ja * ja
+        a12 = two_jr * e1 * e2 + wmm * ja * jp
+        a22 = two_jr * e2 * e2 + wmm * jp * jp
+        inv_det = 1.0 / (a11 * a22 - a12 * a12)
+        i11, i12, i22 = a22 * inv_det, -a12 * inv_det, a11 * inv_det
+        y1, y2 = i11 * ja + i12 * jp, i12 * ja + i22 * jp
+        return i11, i12, i22, y1, y2, ja * y1 + jp * y2
+
+    def _solve(self, conf_f, conf_r, gf, gr, p0, p1, p2, p3):
+        """v = M⁻¹ p for both mechanisms (block inverse + the gear's W_fr coupling)."""
+        i11, i12, i22, fy1, fy2, fd = conf_f
+        x0, x1 = i11 * p0 + i12 * p1, i12 * p0 + i22 * p1
+        i11, i12, i22, ry1, ry2, rd = conf_r
+        x2, x3 = i11 * p2 + i12 * p3, i12 * p2 + i22 * p3
+        wfr = self.w[1]
+        if wfr == 0.0:
+            return x0, x1, x2, x3
+        af = gf[0] * x0 + gf[1] * x1
+        ar = gr[0] * x2 + gr[1] * x3
+        tf = (af - wfr * fd * ar) / (1.0 - wfr * wfr * fd * rd)
+        tr = ar - wfr * rd * tf
+        return x0 - wfr * tr * fy1, x1 - wfr * tr * fy2, x2 - wfr * tf * ry1, x3 - wfr * tf * ry2
+
+    def _dtdq(self, kf, kr, v0, v1, v2, v3):
+        """∂T/∂q at fixed q̇ (linkage docstring): Θ_m · H_m q̇_m for both mechanisms."""
+        two_jr, _, nm1, n = self._c
+        wff, wfr, wrr = self.w
+        tf = kf[1] * v0 + kf[2] * v1
+        tr = kr[1] * v2 + kr[2] * v3
+        big_f = two_jr * nm1 * (nm1 * tf + n * v1) + wff * tf + wfr * tr
+        big_r = two_jr * nm1 * (nm1 * tr + n * v3) + wfr * tf + wrr * tr
+        return (big_f * (kf[3] * v0 + kf[4] * v1), big_f * (kf[4] * v0 + kf[5] * v1),
+                big_r * (kr[3] * v2 + kr[4] * v3), big_r * (kr[4] * v2 + kr[5] * v3))
+
+    def _motor_state(self):
+        """Motor angles u and speeds u̇, θ̇ from q, v and the kinematics cache."""
+        q, v = self.q, self.v
+        for m in (0, 1):
+            th, ja, jp = self.kin[m][:3]
+            a_dot, p_dot = v[2 * m], v[2 * m + 1]
+            theta_dot = ja * a_dot + jp * p_dot
+            self.theta_dot[m] = theta_dot
+            u1, u2 = motor_angles(q[2 * m], q[2 * m + 1], th)
+            self.u[2 * m], self.u[2 * m + 1] = u1, u2
+            s = theta_dot + p_dot
+            self.u_dot[2 * m], self.u_dot[2 * m + 1] = a_dot - s, a_dot + s
+
+    # -- state ------------------------------------------------------------------------
+
+    def set_velocity(self, v):
+        """Set q̇ = v (α̇_f, ϕ̇_f, α̇_r, ϕ̇_r), momenta to match (tests, warm starts)."""
+        self.v = [float(x) for x in v]
+        self.p = list(self._momenta(self.v))
+        self._motor_state()
+        self.e_kinetic0 = self.kinetic_energy
+
+    def _momenta(self, v):
+        two_jr, n2, nm1, n = self._c
+        wff, wfr, wrr = self.w
+        kf, kr = self.kin
+        tf = kf[1] * v[0] + kf[2] * v[1]
+        tr = kr[1] * v[2] + kr[2] * v[3]
+        out = []
+        for m, (k, th_dot, wth) in enumerate(((kf, tf, wff * tf + wfr * tr),
+                                             (kr, tr, wfr * tf + wrr * tr))):
+            c = nm1 * th_dot + n * v[2 * m + 1]
+            big = two_jr * nm1 * c + wth
+            out += [two_jr * n2 * v[2 * m] + big * k[1], two_jr * n * c + big * k[2]]
+        return out
+
+    @property
+    def theta(self):
+        """(θ_front, θ_rear), rad."""
+        return self.kin[0][0], self.kin[1][0]
+
+    @property
+    def dihedral(self):
+        return self.kin[0][0]
+
+    @property
+    def incidence(self):
+        kf, kr = self.k_gear
+        return kf * self.kin[0][0] + kr * self.kin[1][0]
+
+    @property
+    def incidence_rate(self):
+        kf, kr = self.k_gear
+        return kf * self.theta_dot[0] + kr * self.theta_dot[1]
+
+    @property
+    def kinetic_energy(self):
+        return 0.5 * sum(a * b for a, b in zip(self.p, self.v))
+
+    @property
+    def magnetic_energy(self):
+        return sum(d.magnetic_energy for d in self.drives)
+
+    @property
+    def e_elec(self):
+        return sum(d.e_elec for d in self.drives)
+
+    @property
+    def e_copper(self):
+        return sum(d.e_copper for d in self.drives)
+
+    def energy_residual(self):
+        """e_elec − (ΔT + ΔE_mag + copper + friction + brake + aero), J."""
+        return self.e_elec - (self.kinetic_energy - self.e_kinetic0 + self.magnetic_energy
+                              - self.e_magnetic0 + self.e_copper + self.e_friction
+                              + self.e_brake + self.e_aero)
+
+    # -- stepping ---------------------------------------------------------------------
+
+    def _update_aero(self):
+        kf_gear, kr_gear = self.k_gear
+        flap, pitch, normal, thrust = self.wing.loads(self.kin[0][0], self.theta_dot[0],
+                                                     self.incidence, self.incidence_rate)
+        self.q_theta[0] = 2.0 * (flap + kf_gear * pitch)
+        self.q_theta[1] = 2.0 * kr_gear * pitch
+        self.aero_out = (2.0 * flap, 2.0 * pitch, 2.0 * normal, 2.0 * thrust)
+
+    def step(self):
+        """Advance one physics step h."""
+        h, t = self.h, self.t
+        half = 0.5 * h
+        drives, u, u_dot = self.drives, self.u, self.u_dot
+        tau = [drives[k].step(u[k], u_dot[k], t) for k in range(4)]
+        if self.wing is not None and self.steps % self.params.aero_every == 0:
+            self._update_aero()
+        kf, kr = self.kin
+        qf, qr = self.q_theta
+        forces = (tau[0] * (1.0 - kf[1]) + tau[1] * (1.0 + kf[1]) + qf * kf[1],
+                  (tau[1] - tau[0]) * (1.0 + kf[2]) + qf * kf[2],
+                  tau[2] * (1.0 - kr[1]) + tau[3] * (1.0 + kr[1]) + qr * kr[1],
+                  (tau[3] - tau[2]) * (1.0 + kr[2]) + qr * kr[2])
+        p = self.p
+        conf_f, conf_r = self.conf
+        gf, gr = (kf[1], kf[2]), (kr[1], kr[2])
+        v = self.v
+        for _ in range(2):
+            f = self._dtdq(kf, kr, *v)
+            ph = [p[i] + half * (forces[i] + f[i]) for i in range(4)]
+            v = self._solve(conf_f, conf_r, gf, gr, *ph)
+        # Predictor of M(q'): Jacobian Taylor step J + H Δq.
+        q = self.q
+        d0, d1, d2, d3 = h * v[0], h * v[1], h * v[2], h * v[3]
+        gf2 = (kf[1] + kf[3] * d0 + kf[4] * d1, kf[2] + kf[4] * d0 + kf[5] * d1)
+        gr2 = (kr[1] + kr[3] * d2 + kr[4] * d3, kr[2] + kr[4] * d2 + kr[5] * d3)
+        vb = self._solve(self._config(0, *gf2), self._config(1, *gr2), gf2, gr2, *ph)
+        q_new = [q[i] + half * (v[i] + vb[i]) for i in range(4)]
+        abl = self._abl
+        kf = theta_derivatives(*abl, q_new[0], q_new[1])
+        kr = theta_derivatives(*abl, q_new[2], q_new[3])
+        conf_f, conf_r = self._config(0, kf[1], kf[2]), self._config(1, kr[1], kr[2])
+        gf, gr = (kf[1], kf[2]), (kr[1], kr[2])
+        f = self._dtdq(kf, kr, *self._solve(conf_f, conf_r, gf, gr, *ph))
+        p_new = [ph[i] + half * (forces[i] + f[i]) for i in range(4)]
+        theta_old = (self.kin[0][0], self.kin[1][0])
+        self.q, self.kin, self.conf, self.p = q_new, [kf, kr], [conf_f, conf_r], p_new
+        self.v = list(self._solve(conf_f, conf_r, gf, gr, *p_new))
+        u_old = list(u)
+        self._motor_state()
+        if any(s is not None for s in self.stuck):
+            self._brake_stuck()
+        for k in range(4):
+            self.e_friction += drives[k].loss * (self.u[k] - u_old[k])
+        self.e_aero -= qf * (kf[0] - theta_old[0]) + qr * (kr[0] - theta_old[1])
+        self.steps += 1
+        self.t = self.steps * h
+
+    def _brake_stuck(self):
+        """Project q̇ so that each stuck motor's u̇ = −β (u − u_stuck)/h; book the energy."""
+        before = self.kinetic_energy
+        for k, u_stuck in enumerate(self.stuck):
+            if u_stuck is None:
+                continue
+            m = k // 2
+            ja, jp = self.kin[m][1], self.kin[m][2]
+            sign = -1.0 if k % 2 == 0 else 1.0
+            c = [0.0] * 4
+            c[2 * m], c[2 * m + 1] = 1.0 + sign * ja, sign * (1.0 + jp)
+            mc = self._solve(*self.conf, (self.kin[0][1], self.kin[0][2]),
+                             (self.kin[1][1], self.kin[1][2]), *c)
+            target = -_BAUMGARTE * (self.u[k] - u_stuck) / self.h
+            lam = ((sum(ci * vi for ci, vi in zip(c, self.v)) - target)
+                   / sum(ci * mi for ci, mi in zip(c, mc)))
+            self.p = [pi - lam * ci for pi, ci in zip(self.p, c)]
+            self.v = [vi - lam * mi for vi, mi in zip(self.v, mc)]
+            self._motor_state()
+        self.e_brake += before - self.kinetic_energy
+
+    def advance(self, n):
+        """n physics steps, then the thermal update over their span."""
+        for _ in range(n):
+            self.step()
+        self.update_thermal(n * self.h)
+
+    def update_thermal(self, dt):
+        tp = self.params.thermal
+        for k, d in enumerate(self.drives):
+            self.temperature[k] = winding_temperature(tp, self.temperature[k],
+                                                      d.e_copper - self._copper_mark[k], dt)
+            self._copper_mark[k] = d.e_copper
+
+    # -- faults the plant itself carries ---------------------------------------------
+
+    def set_stuck(self, k, stuck):
+        """Block (or free) motor k's rotor at its present angle."""
+        self.stuck[k] = self.u[k] if stuck else None

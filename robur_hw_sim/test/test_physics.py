@@ -1,0 +1,159 @@
+"""Physics of the plant without ROS: energy, Lagrangian, kinematics, electrical, aero."""
+import math
+import random
+from dataclasses import replace
+
+import pytest
+from robur_kinematics import DEFAULT_GEOMETRY as G
+
+from robur_hw_sim.aero import AeroParams, WingAero, cycle_average, trim_mean_pitch
+from robur_hw_sim.drive import ACTIVE, OFF, Drive, DriveParams, quantise
+from robur_hw_sim.faults import Supervisor
+from robur_hw_sim.linkage import kinetic_energy_direct, theta_derivatives
+from robur_hw_sim.plant import Plant, PlantParams
+from robur_hw_sim.scenario import CrankCommand, run
+
+LOSSLESS = DriveParams(coulomb=0.0, viscous=0.0, gear_efficiency=1.0, resistance=0.0)
+
+
+def coasting(mode, seconds):
+    plant = Plant(PlantParams(drive=LOSSLESS, aero_enabled=False, gear_mode=mode),
+                  alpha=(1.0, 2.0), phi=(0.6, 0.3))
+    for drive in plant.drives:
+        drive.set_mode(OFF)
+    plant.set_velocity((25.0, 3.0, -20.0, -2.0))
+    e0 = plant.kinetic_energy
+    worst = 0.0
+    for _ in range(int(seconds * 100)):
+        plant.advance(100)
+        worst = max(worst, abs(plant.kinetic_energy - e0) / e0)
+    return plant, worst
+
+
+def test_energy_drift_without_losses_below_0p1_percent_over_10_s():
+    plant, worst = coasting('direct', 10.0)
+    assert plant.t == pytest.approx(10.0)
+    assert abs(plant.q[1] - 0.6) > 1.0          # the phase moved: a real exchange of energy
+    assert worst < 1e-3
+
+
+def test_energy_drift_with_differential_gear_coupling():
+    plant, worst = coasting('differential', 2.0)
+    assert plant.w[1] != 0.0
+    assert worst < 1e-3
+
+
+def crank_run(seconds, aero=True, **params):
+    phi_f = G.phase_for_amplitude(math.radians(17.5))
+    phi_r = G.phase_for_amplitude(math.radians(3.75))
+    plant = Plant(PlantParams(aero_enabled=aero, **params), phi=(phi_f, phi_r))
+    sup = Supervisor(plant)
+    assert sup.arm(True, 0.0)[0]
+    command = CrankCommand(G, 4.0, phi_f, phi_r)
+    return plant, sup, command, run(plant, sup, command, int(seconds * 1000))
+
+
+def test_energy_balance_closes_within_1_percent_with_losses_and_aero():
+    plant, sup, _, _ = crank_run(1.5)
+    assert sup.armed and all(f == 0 for f in sup.faults)
+    parts = [plant.e_copper, plant.e_friction, plant.e_aero]
+    assert all(x > 0.05 * plant.e_elec for x in parts)    # every term really present
+    assert abs(plant.energy_residual()) < 0.01 * plant.e_elec
+
+
+def test_aero_at_control_rate_changes_balance_below_1_percent():
+    fast, _, _, _ = crank_run(0.75, aero_every=1)
+    slow, _, _, _ = crank_run(0.75, aero_every=10)
+    assert slow.e_aero == pytest.approx(fast.e_aero, rel=0.01)
+    assert slow.e_elec == pytest.approx(fast.e_elec, rel=0.01)
+    assert abs(slow.energy_residual()) < 0.01 * slow.e_elec
+
+
+@pytest.mark.parametrize('mode', ['direct', 'differential'])
+def test_lagrangian_against_body_velocity_formulation(mode):
+    """p = ∂T/∂q̇ and ∂T/∂q of the plant against finite differences of the direct T."""
+    rng = random.Random(3)
+    for _ in range(5):
+        q = [rng.uniform(0, 6), rng.uniform(-1.2, 1.2), rng.uniform(0, 6), rng.uniform(-1.2, 1.2)]
+        v = [rng.uniform(-30, 30), rng.uniform(-5, 5), rng.uniform(-30, 30), rng.uniform(-5, 5)]
+        plant = Plant(PlantParams(aero_enabled=False, gear_mode=mode), alpha=(q[0], q[2]),
+                      phi=(q[1], q[3]))
+        plant.set_velocity(v)
+        direct = lambda qq, vv: kinetic_energy_direct(G, plant.params.drive.j_rotor,  # noqa: E731
+                                                      plant.params.drive.gear_ratio, plant.w,
+                                                      qq, vv)
+        assert plant.kinetic_energy == pytest.approx(direct(q, v), rel=1e-12)
+        dtdq = plant._dtdq(*plant.kin, *v)
+        for i in range(4):
+            e = 1e-6
+            dv = [x + (e if j == i else 0.0) for j, x in enumerate(v)]
+            dv2 = [x - (e if j == i else 0.0) for j, x in enumerate(v)]
+            fd_p = (direct(q, dv) - direct(q, dv2)) / (2 * e)
+            assert plant.p[i] == pytest.approx(fd_p, rel=1e-6, abs=1e-9)
+            e = 1e-6
+            dq = [x + (e if j == i else 0.0) for j, x in enumerate(q)]
+            dq2 = [x - (e if j == i else 0.0) for j, x in enumerate(q)]
+            fd_q = (direct(dq, v) - direct(dq2, v)) / (2 * e)
+            assert dtdq[i] == pytest.approx(fd_q, rel=1e-5, abs=1e-7)
+
+
+def test_scalar_theta_derivatives_match_robur_kinematics():
+    rng = random.Random(5)
+    for _ in range(50):
+        alpha, phi = rng.uniform(-7, 7), rng.uniform(-1.5, 1.5)
+        ours = theta_derivatives(G.a, G.b, G.L, alpha, phi)
+        theirs = G.theta_jacobian(alpha, phi) + G.hessian(alpha, phi)
+        assert ours == pytest.approx([float(x) for x in theirs], rel=1e-12, abs=1e-14)
+
+
+def test_constant_crank_produces_the_kinematic_theta():
+    plant, sup, command, _ = crank_run(1.0, aero=False)
+    res = plant.params.drive.encoder_resolution
+    worst_u = worst_theta = worst_enc = 0.0
+    for _ in range(500):
+        t = plant.t
+        sup.command(command.setpoints(t), t)
+        plant.advance(10)
+        targets = command.setpoints(plant.t)
+        worst_u = max(worst_u, max(abs(plant.u[k] - targets[k][0]) for k in range(4)))
+        theta_star = command.theta(plant.t)[0]
+        worst_theta = max(worst_theta, abs(plant.dihedral - theta_star))
+        enc = [quantise(u, res) for u in plant.u[:2]]   # what the encoders read now
+        alpha, phi = G.from_motor_angles(enc[0], enc[1])
+        worst_enc = max(worst_enc, abs(float(G.theta(alpha, phi)) - plant.dihedral))
+    # The motors follow their setpoints closely, and θ follows through ∂θ/∂u (|∂θ/∂u| < 1).
+    assert worst_u < 2e-3
+    assert worst_theta <= worst_u + res
+    # θ from the encoders through robur_kinematics: within the encoder resolution.
+    assert worst_enc < 2.0 * res
+
+
+def test_current_loop_is_exact_and_deadbeat():
+    p = DriveParams()
+    drive = Drive(p, 1e-4)
+    drive.set_mode(ACTIVE)
+    drive.command(1e-3, 0.0, 0.0)          # small step: current reference below the limit
+    drive.step(0.0, 0.0, 0.0)
+    first = drive.i
+    i_ref = (p.kv * (p.kp * (1e-3 - 0.0))) / (p.gear_ratio * p.kt)   # integrator still 0
+    assert first == pytest.approx(i_ref, rel=1e-9)
+    # Exact exponential update: at a locked rotor with V held, i → V/R with τ = L/R.
+    drive2 = Drive(p, 1e-4)
+    drive2.set_mode(ACTIVE)
+    drive2.command(10.0, 0.0, 0.0)
+    drive2.step(0.0, 0.0, 0.0)
+    assert drive2.limited and abs(drive2.i) <= p.current_limit + 1e-9
+
+
+def test_aero_matches_design_order_of_magnitude():
+    amplitude = math.radians(25.0)
+    params = AeroParams(flight_speed=10.0)
+    beta0 = trim_mean_pitch(params, amplitude, 4.0)
+    forward = cycle_average(WingAero(replace(params, mean_pitch=beta0)), amplitude, 4.0)
+    assert forward['lift'] == pytest.approx(0.5 * 9.81, rel=1e-3)
+    assert 11.0 / 2 < forward['power'] < 11.0 * 2          # DESIGN.md: ~11 W, both wings
+    assert 1.3 / 2 < forward['peak_moment'] < 1.3 * 2      # ~1.3 N·m per wing root
+    hover = cycle_average(WingAero(replace(params, flight_speed=0.0, mean_pitch=beta0)),
+                          amplitude, 4.0)
+    assert hover['power'] < 0.5 * forward['power']         # no forward speed: underestimate
+    assert 0.5 < hover['power'] < 6.0                      # DESIGN.md's 2-4 W, same order
