@@ -48,7 +48,7 @@ class AeroParams:
     cd0: float = 0.02            # profile drag coefficient of a thin cambered membrane
     oswald: float = 0.85         # span efficiency e
     pitch_axis: float = 0.25     # incidence axis, fraction of chord from the leading edge
-    mean_pitch: float = 0.0      # rad, β0: trimmed incidence (``trim_mean_pitch``)
+    mean_pitch: float = 0.1446   # rad, β0 = 8.3°: ``trim_mean_pitch`` at 10 m/s, 4 Hz, ±25°
     strips: int = 8
     mass: float = 0.5            # kg, the bird (for the trim)
 

@@ -1,10 +1,415 @@
-"""Placeholder for the hw_sim executable (issue 5 fills it)."""
+"""hw_sim node: the thin ROS shell around ``Plant`` and ``Supervisor``.
+
+Subscribes /motor_commands (sensor_msgs/JointState, motor_1..4, position rad, velocity
+rad/s, optional effort = torque feed-forward N·m); publishes /joint_states (the four
+motors' encoder positions, filtered speeds and output torques, plus ``dihedral`` and
+``shoulder_incidence`` with the aerodynamic moments as effort), /drives/status
+(robur_msgs/DrivesStatus, decimated to ``status_rate``), /diagnostics (counters) and,
+with ``sim_time: true``, /clock. Services ~/arm (std_srvs/SetBool) and ~/inject_fault
+(robur_msgs/InjectFault).
+
+Lockstep (``sim_time: true``, common.md): for tick k the node publishes /joint_states
+stamped t_k, then /clock = t_k, and integrates t_k → t_k+1 once the command stamped
+t_k arrived, or after ``lockstep_timeout`` wall seconds without it (counted). Before
+the first command it does not advance and re-publishes state and clock at
+``idle_rate``. With ``sim_time: false`` it advances against the wall clock scaled by
+``real_time_factor`` and stamps with wall time.
+"""
+import math
+import signal
 import sys
+from dataclasses import fields, replace
+
+import rclpy
+import rclpy.experimental
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.time import Time
+from robur_kinematics import Geometry
+from robur_kinematics.gears import MODES
+from robur_msgs.msg import DriveStatus, DrivesStatus
+from robur_msgs.srv import InjectFault
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
+
+from robur_hw_sim.aero import AeroParams, WingAero
+from robur_hw_sim.drive import ACTIVE, DriveParams, quantise
+from robur_hw_sim.faults import Fault, FaultParams, Injection, Supervisor
+from robur_hw_sim.linkage import InertiaParams
+from robur_hw_sim.plant import Plant, PlantParams
+from robur_hw_sim.thermal import ThermalParams
+
+MOTORS = ('motor_1', 'motor_2', 'motor_3', 'motor_4')
+JOINTS = MOTORS + ('dihedral', 'shoulder_incidence')
+NS = 1_000_000_000
 
 
-def main(argv=None) -> int:
-    print('hw_sim: not implemented yet (issue 5)', file=sys.stderr)
-    return 1
+class StartupError(ValueError):
+    """An invalid start-up parameter; the message names it."""
+
+
+# name: (default, description, (lo, hi) or None, read_only)
+TOP = {
+    'sim_time': (True, 'own /clock and run in lockstep with the controller', None, True),
+    'real_time_factor': (1.0, 'sim seconds per wall second when sim_time is false',
+                         (0.01, 100.0), False),
+    'physics_rate': (10000.0, 'physics steps per simulated second, Hz', (5000.0, 100000.0), True),
+    'control_period': (0.001, 'control tick (one /motor_commands per tick), s',
+                       (1e-4, 0.1), True),
+    'flight_speed': (10.0, 'forward flight speed of the aerodynamic model, m/s', (0.0, 30.0),
+                     False),
+    'aero_enabled': (True, 'apply the quasi-steady strip aerodynamics', None, True),
+    'aero_every': (10, 'physics steps between aerodynamic evaluations', (1, 100), True),
+    'incidence_gear_mode': ('direct', f'conical-gear relation, one of {MODES}', None, True),
+    'incidence_gear_ratio': (1.0, 'incidence turn per rear output turn', (-10.0, 10.0), True),
+    'geometry.a': (0.030, 'output link a, m', (1e-3, 1.0), True),
+    'geometry.b': (0.018, 'crank b, m', (1e-3, 1.0), True),
+    'geometry.L': (0.050, 'coupler L, m', (1e-3, 1.0), True),
+    'lockstep_timeout': (0.5, 'wall seconds to wait for the command of a tick', (1e-3, 60.0),
+                         True),
+    'idle_rate': (10.0, 'wall rate of re-publishing before the first command, Hz',
+                  (0.1, 1000.0), True),
+    'status_rate': (100.0, '/drives/status rate in sim time, Hz', (1.0, 10000.0), True),
+    'diagnostics_rate': (1.0, '/diagnostics rate in sim time, Hz', (0.01, 100.0), True),
+    'seed': (1, 'seed of the injected encoder noise/dropout', (0, 2**31 - 1), True),
+}
+GROUPS = {'drive': DriveParams, 'aero': AeroParams, 'inertia': InertiaParams,
+          'thermal': ThermalParams, 'faults': FaultParams}
+SKIP = {'aero': ('flight_speed',)}   # set by the top-level parameter
+
+
+def _group_parameters():
+    """(name, default, description) of every dataclass-backed parameter, SI units."""
+    for group, cls in GROUPS.items():
+        for f in fields(cls):
+            if f.name in SKIP.get(group, ()):
+                continue
+            yield f'{group}.{f.name}', f.default, f'{cls.__name__}.{f.name} (see robur_hw_sim.' \
+                f'{cls.__module__.rsplit(".", 1)[-1]}; SI units, rad)'
+
+
+def build_models(values):
+    """The ONE validation of the start-up parameters: (PlantParams, FaultParams, derived).
+
+    ``values`` maps parameter name → value. Raises StartupError naming the parameter.
+    """
+    def check(name, ok, why):
+        if not ok:
+            raise StartupError(f'parameter {name}={values[name]!r}: {why}')
+
+    for name, (_, _, bounds, _) in TOP.items():
+        value = values[name]
+        if bounds is not None:
+            check(name, isinstance(value, (int, float)) and math.isfinite(value)
+                  and bounds[0] <= value <= bounds[1], f'must be within {bounds}')
+    check('incidence_gear_mode', values['incidence_gear_mode'] in MODES, f'one of {MODES}')
+    check('incidence_gear_ratio', values['incidence_gear_ratio'] != 0.0, 'must be non-zero')
+    substeps = values['physics_rate'] * values['control_period']
+    check('control_period', abs(substeps - round(substeps)) < 1e-6 and round(substeps) >= 1,
+          'physics_rate × control_period must be a whole number of steps')
+    try:
+        geometry = Geometry(values['geometry.a'], values['geometry.b'], values['geometry.L'])
+    except ValueError as exc:
+        raise StartupError(f'parameter geometry.a/b/L: {exc}') from None
+    groups = {}
+    for group, cls in GROUPS.items():
+        kwargs = {f.name: values[f'{group}.{f.name}'] for f in fields(cls)
+                  if f.name not in SKIP.get(group, ())}
+        if group == 'aero':
+            kwargs['flight_speed'] = values['flight_speed']
+        obj = cls(**kwargs)
+        validate = getattr(obj, 'validate', None)
+        try:
+            if validate is not None:
+                validate()
+            for f in fields(cls):
+                value = getattr(obj, f.name)
+                if isinstance(value, float) and not (math.isfinite(value) and value >= 0.0) \
+                        and f.name != 'mean_pitch':
+                    raise ValueError(f'{f.name} must be finite and ≥ 0')
+        except ValueError as exc:
+            names = [f.name for f in fields(cls) if f.name in str(exc)]
+            name = f'{group}.{names[0]}' if names else group
+            raise StartupError(f'parameter {name}: {exc}') from None
+        groups[group] = obj
+    plant = PlantParams(geometry=geometry, drive=groups['drive'], inertia=groups['inertia'],
+                        aero=groups['aero'], thermal=groups['thermal'],
+                        physics_rate=float(values['physics_rate']),
+                        aero_enabled=bool(values['aero_enabled']),
+                        aero_every=int(values['aero_every']),
+                        gear_mode=values['incidence_gear_mode'],
+                        gear_ratio=float(values['incidence_gear_ratio']),
+                        seed=int(values['seed']))
+    return plant, groups['faults'], int(round(substeps))
+
+
+class HwSimNode(Node):
+    """The simulated drives and linkage on ROS (module docstring)."""
+
+    def __init__(self, **node_kwargs):
+        super().__init__('hw_sim', **node_kwargs)
+        values = self._declare()
+        plant_params, fault_params, self.substeps = build_models(values)
+        self.period_ns = int(round(values['control_period'] * NS))
+        self.sim_time = bool(values['sim_time'])
+        self.rtf = float(values['real_time_factor'])
+        self.lockstep_timeout = float(values['lockstep_timeout'])
+        self.plant = Plant(plant_params)
+        self.supervisor = Supervisor(self.plant, fault_params)
+        self.status_every = max(1, round(1.0 / (values['status_rate'] * values['control_period'])))
+        self.diag_every = max(1, round(1.0 / (values['diagnostics_rate']
+                                              * values['control_period'])))
+        self.tick = 0
+        self.started = False
+        self.counters = {'rejected_commands': 0, 'stale_commands': 0, 'lockstep_timeouts': 0}
+        self.last_positions = [0.0] * 4
+        self.pub_joints = self.create_publisher(JointState, '/joint_states', 10)
+        self.pub_status = self.create_publisher(DrivesStatus, '/drives/status', 10)
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.pub_clock = self.create_publisher(ClockMsg, '/clock', 10) if self.sim_time else None
+        self.create_subscription(JointState, '/motor_commands', self._on_command, 10)
+        self.create_service(SetBool, '~/arm', self._on_arm)
+        self.create_service(InjectFault, '~/inject_fault', self._on_inject)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.last_advance = self.wall.now()
+        if self.sim_time:
+            self.create_timer(1.0 / values['idle_rate'], self._on_idle, clock=self.wall)
+            self.create_timer(min(0.05, self.lockstep_timeout / 4), self._on_watch,
+                              clock=self.wall)
+        else:
+            self.create_timer(values['control_period'], self._on_wall, clock=self.wall)
+            self.wall_start = self.wall.now()
+        self._publish_state()
+
+    # -- parameters ----------------------------------------------------------------
+
+    def _declare(self):
+        values = {}
+        specs = [(n, d, desc, b, ro) for n, (d, desc, b, ro) in TOP.items()]
+        specs += [(n, d, desc, None, True) for n, d, desc in _group_parameters()]
+        for name, default, description, bounds, read_only in specs:
+            descriptor = ParameterDescriptor(description=description, read_only=read_only)
+            if bounds is not None and isinstance(default, float):
+                descriptor.floating_point_range = [FloatingPointRange(
+                    from_value=float(bounds[0]), to_value=float(bounds[1]))]
+            elif bounds is not None and isinstance(default, int) and not isinstance(default,
+                                                                                      bool):
+                descriptor.integer_range = [IntegerRange(from_value=int(bounds[0]),
+                                                         to_value=int(bounds[1]), step=1)]
+            if isinstance(default, int) and not isinstance(default, bool) \
+                    and name.split('.')[0] in GROUPS:
+                default = int(default)
+            values[name] = self.declare_parameter(name, default, descriptor).value
+        return values
+
+    def _on_set_parameters(self, params):
+        for p in params:
+            if p.name == 'flight_speed':
+                if not (isinstance(p.value, float) and 0.0 <= p.value <= 30.0):
+                    return SetParametersResult(successful=False, reason='flight_speed in [0, 30]')
+                if self.plant.wing is not None:
+                    self.plant.wing = WingAero(replace(self.plant.wing.params,
+                                                       flight_speed=p.value))
+            elif p.name == 'real_time_factor':
+                self.rtf = float(p.value)
+        return SetParametersResult(successful=True)
+
+    # -- commands --------------------------------------------------------------------
+
+    def _parse(self, msg):
+        """Setpoints [(u, u̇, τ)] × 4 from a command, or None (rejected)."""
+        setpoints = [(d.u_cmd, d.w_cmd, d.tau_cmd) for d in self.plant.drives]
+        n = len(msg.name)
+        if n == 0 or len(msg.position) != n or len(msg.velocity) not in (0, n) \
+                or len(msg.effort) not in (0, n):
+            return None
+        for j, name in enumerate(msg.name):
+            if name not in MOTORS:
+                return None
+            u = msg.position[j]
+            w = msg.velocity[j] if msg.velocity else 0.0
+            tau = msg.effort[j] if msg.effort else 0.0
+            if not (math.isfinite(u) and math.isfinite(w) and math.isfinite(tau)):
+                return None
+            setpoints[MOTORS.index(name)] = (u, w, tau)
+        return setpoints
+
+    def _on_command(self, msg):
+        setpoints = self._parse(msg)
+        if setpoints is None:
+            self.counters['rejected_commands'] += 1
+            self.get_logger().warning('rejected /motor_commands (unknown joint, NaN/inf or '
+                                      'inconsistent lengths); last valid setpoint kept',
+                                      throttle_duration_sec=1.0)
+            return
+        if not self.sim_time:
+            self.supervisor.command(setpoints, self.plant.t)
+            return
+        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+        now = self.tick * self.period_ns
+        if stamp < now:
+            self.counters['stale_commands'] += 1
+            return
+        self.started = True
+        self.supervisor.command(setpoints, self.plant.t)
+        self._advance()
+
+    # -- time ------------------------------------------------------------------------
+
+    def _advance(self):
+        self.supervisor.check(self.plant.t)
+        self.plant.advance(self.substeps)
+        self.tick += 1
+        self.last_advance = self.wall.now()
+        self._publish_state()
+
+    def _on_idle(self):
+        if not self.started:
+            self._publish_state()
+
+    def _on_watch(self):
+        if self.started and (self.wall.now() - self.last_advance).nanoseconds \
+                > self.lockstep_timeout * NS:
+            self.counters['lockstep_timeouts'] += 1
+            self.get_logger().warning('lockstep timeout: no command for the tick, advancing',
+                                      throttle_duration_sec=1.0)
+            self._advance()
+
+    def _on_wall(self):
+        elapsed = (self.wall.now() - self.wall_start).nanoseconds * self.rtf
+        due = min(int(elapsed // self.period_ns) - self.tick, 50)
+        for _ in range(max(due, 0)):
+            self.supervisor.check(self.plant.t)
+            self.plant.advance(self.substeps)
+            self.tick += 1
+        if due > 0:
+            self._publish_state()
+
+    def _stamp(self):
+        if self.sim_time:
+            ns = self.tick * self.period_ns
+            return Time(nanoseconds=ns).to_msg()
+        return self.get_clock().now().to_msg()
+
+    # -- output ----------------------------------------------------------------------
+
+    def _encoder_positions(self):
+        """What the encoders report now (quantised, with injected noise/dropout)."""
+        out = []
+        for k, drive in enumerate(self.plant.drives):
+            if drive.dropout > 0.0 and drive.rng.random() < drive.dropout:
+                out.append(self.last_positions[k])
+                continue
+            u = self.plant.u[k]
+            if drive.noise > 0.0:
+                u += drive.rng.gauss(0.0, drive.noise)
+            out.append(quantise(u, drive.res))
+        self.last_positions = out
+        return out
+
+    def _publish_state(self):
+        stamp = self._stamp()
+        plant = self.plant
+        msg = JointState()
+        msg.header.stamp = stamp
+        msg.name = list(JOINTS)
+        msg.position = self._encoder_positions() + [plant.dihedral, plant.incidence]
+        msg.velocity = [d.w_est for d in plant.drives] + [plant.theta_dot[0],
+                                                          plant.incidence_rate]
+        msg.effort = [d.tau_em - d.loss for d in plant.drives] + [plant.aero_out[0],
+                                                                  plant.aero_out[1]]
+        self.pub_joints.publish(msg)
+        if self.pub_clock is not None:
+            self.pub_clock.publish(ClockMsg(clock=stamp))
+        if self.tick % self.status_every == 0:
+            self._publish_status(stamp)
+        if self.tick % self.diag_every == 0:
+            self._publish_diagnostics(stamp)
+
+    def _publish_status(self, stamp):
+        plant, sup = self.plant, self.supervisor
+        msg = DrivesStatus()
+        msg.header.stamp = stamp
+        msg.supply_voltage = sup.supply
+        for k, d in enumerate(plant.drives):
+            torque = d.tau_em - d.loss
+            msg.drives.append(DriveStatus(
+                name=MOTORS[k], armed=sup.armed and d.mode == ACTIVE, position=d.enc,
+                velocity=d.w_est, torque=torque, current=d.i, voltage=d.voltage,
+                electrical_power=d.voltage * d.i, mechanical_power=torque * plant.u_dot[k],
+                temperature=plant.temperature[k], current_limited=d.limited,
+                fault=getattr(DriveStatus, f'FAULT_{Fault(sup.faults[k]).name}')))
+        self.pub_status.publish(msg)
+
+    def _publish_diagnostics(self, stamp):
+        sup = self.supervisor
+        values = dict(self.counters, watchdog_events=sup.watchdog_events,
+                      fault_events=sup.fault_events, armed=sup.armed, tick=self.tick,
+                      sim_time=f'{self.plant.t:.6f}',
+                      faults=','.join(Fault(f).name for f in sup.faults))
+        level = DiagnosticStatus.OK
+        if any(sup.faults):
+            level = DiagnosticStatus.ERROR
+        elif self.counters['rejected_commands'] or self.counters['lockstep_timeouts']:
+            level = DiagnosticStatus.WARN
+        status = DiagnosticStatus(level=level, name='hw_sim', hardware_id='robur_hw_sim',
+                                  message='armed' if sup.armed else 'disarmed',
+                                  values=[KeyValue(key=k, value=str(v))
+                                          for k, v in values.items()])
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = stamp
+        self.pub_diag.publish(msg)
+
+    # -- services --------------------------------------------------------------------
+
+    def _on_arm(self, request, response):
+        response.success, response.message = self.supervisor.arm(bool(request.data),
+                                                                 self.plant.t)
+        self.get_logger().info(f'arm({request.data}): {response.message}')
+        return response
+
+    def _on_inject(self, request, response):
+        try:
+            kind = Injection(request.kind)
+        except ValueError:
+            response.success, response.message = False, f'unknown fault kind {request.kind}'
+            return response
+        if kind == Injection.SUPPLY_SAG:
+            k = 0
+        elif request.motor in MOTORS:
+            k = MOTORS.index(request.motor)
+        else:
+            response.success, response.message = False, f'unknown motor {request.motor!r}'
+            return response
+        response.success, response.message = self.supervisor.inject(k, kind, request.value)
+        return response
+
+
+def main(argv=None):
+    rclpy.init(args=argv)
+    try:
+        node = HwSimNode()
+    except StartupError as exc:
+        print(f'hw_sim: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = rclpy.experimental.EventsExecutor()
+    executor.add_node(node)
+    signal.signal(signal.SIGTERM, lambda *_: executor.shutdown(timeout_sec=0.0))
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
 
 
 if __name__ == '__main__':

@@ -1,0 +1,189 @@
+"""hw_sim on ROS, in one process: lockstep, arming, watchdog, faults, bad input, start-up."""
+import math
+
+import pytest
+from rclpy.parameter import Parameter
+from robur_kinematics import DEFAULT_GEOMETRY as G
+from robur_msgs.msg import DriveStatus, DrivesStatus
+from robur_msgs.srv import InjectFault
+from robur_testing import spin_until
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
+
+from robur_hw_sim.node import MOTORS, HwSimNode, StartupError, main
+from robur_hw_sim.scenario import CrankCommand
+
+PHI_F = G.phase_for_amplitude(math.radians(17.5))
+PHI_R = G.phase_for_amplitude(math.radians(3.75))
+
+
+class StubController:
+    """Answers each /joint_states stamped t_k with the crank command stamped t_k."""
+
+    def __init__(self, node, ticks=None):
+        self.node, self.command = node, CrankCommand(G, 4.0, 0.0, 0.0, ramp=0.2)
+        self.enabled, self.states, self.status = True, [], []
+        self.pub = node.create_publisher(JointState, '/motor_commands', 10)
+        node.create_subscription(JointState, '/joint_states', self._on_state, 10)
+        node.create_subscription(DrivesStatus, '/drives/status', self.status.append, 10)
+        self.arm = node.create_client(SetBool, '/hw_sim/arm')
+        self.inject = node.create_client(InjectFault, '/hw_sim/inject_fault')
+
+    def _on_state(self, msg):
+        self.states.append(msg)
+        if not self.enabled:
+            return
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        cmd = JointState()
+        cmd.header.stamp = msg.header.stamp
+        cmd.name = list(MOTORS)
+        sp = self.command.setpoints(t)
+        cmd.position = [s[0] for s in sp]
+        cmd.velocity = [s[1] for s in sp]
+        self.pub.publish(cmd)
+
+
+def call(executor, client, request):
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(request)
+    assert spin_until(executor, future.done, timeout=5.0)
+    return future.result()
+
+
+def make_sim(node_factory, executor, ros_context, **overrides):
+    params = [Parameter(k, value=v) for k, v in overrides.items()]
+    sim = HwSimNode(context=ros_context, parameter_overrides=params)
+    executor.add_node(sim)
+    stub_node = node_factory('stub_controller')
+    executor.add_node(stub_node)
+    return sim, stub_node
+
+
+def run_scenario(ros_context, node_factory, executor, ticks):
+    sim, stub_node = make_sim(node_factory, executor, ros_context)
+    stub = StubController(stub_node)
+    stub.enabled = False
+    assert call(executor, stub.arm, SetBool.Request(data=True)).success
+    stub.enabled = True
+    stub._on_state(stub.states[-1] if stub.states else JointState())   # kick off tick 0
+    assert spin_until(executor, lambda: sim.tick >= ticks, timeout=20.0)
+    stub.enabled = False
+    out = [(m.header.stamp.sec, m.header.stamp.nanosec, tuple(m.position), tuple(m.velocity),
+            tuple(m.effort)) for m in stub.states if
+           m.header.stamp.sec * 10**9 + m.header.stamp.nanosec <= ticks * sim.period_ns]
+    executor.remove_node(sim)
+    executor.remove_node(stub_node)
+    sim.destroy_node()
+    return sim, stub, out
+
+
+def test_lockstep_is_bit_identical_and_tracks_the_crank(ros_context, node_factory,
+                                                        events_executor):
+    sim1, stub1, first = run_scenario(ros_context, node_factory, events_executor, 400)
+    sim2, _, second = run_scenario(ros_context, node_factory, events_executor, 400)
+    stamps = [(s, n) for s, n, *_ in first]
+    assert len(set(stamps)) == len(stamps) and len(first) >= 400
+    assert first[-400:] == second[-400:]
+    assert sim1.counters['lockstep_timeouts'] == 0
+    # Stamps advance by exactly one control period per tick.
+    ns = [s * 10**9 + n for s, n, *_ in first[-400:]]
+    assert all(b - a == sim1.period_ns for a, b in zip(ns, ns[1:]))
+    # Constant crank after the ramp: motor angles follow the setpoints.
+    t = ns[-1] * 1e-9
+    targets = stub1.command.setpoints(t)
+    assert all(abs(first[-1][2][k] - targets[k][0]) < 5e-3 for k in range(4))
+    assert sim1.supervisor.armed
+
+
+def test_no_advance_before_first_command_and_arm_disarm(ros_context, node_factory,
+                                                       events_executor):
+    sim, stub_node = make_sim(node_factory, events_executor, ros_context, idle_rate=50.0)
+    stub = StubController(stub_node)
+    stub.enabled = False
+    assert spin_until(events_executor, lambda: len(stub.states) >= 3, timeout=5.0)
+    assert sim.tick == 0 and all(m.header.stamp.sec == 0 == m.header.stamp.nanosec
+                                 for m in stub.states)
+    assert spin_until(events_executor, lambda: stub.status, timeout=5.0)
+    assert not any(d.armed for d in stub.status[-1].drives)
+    assert call(events_executor, stub.arm, SetBool.Request(data=True)).success
+    assert sim.supervisor.armed
+    assert call(events_executor, stub.arm, SetBool.Request(data=False)).success
+    assert not sim.supervisor.armed
+
+
+def test_watchdog_timeout_disarms_and_counts_lockstep_timeouts(ros_context, node_factory,
+                                                               events_executor):
+    sim, stub_node = make_sim(node_factory, events_executor, ros_context,
+                              lockstep_timeout=0.005)
+    stub = StubController(stub_node)
+    assert call(events_executor, stub.arm, SetBool.Request(data=True)).success
+    stub._on_state(JointState())
+    assert spin_until(events_executor, lambda: sim.tick >= 100, timeout=10.0)
+    stub.enabled = False                       # the controller goes silent
+    assert spin_until(events_executor, lambda: not sim.supervisor.armed, timeout=10.0)
+    assert sim.counters['lockstep_timeouts'] >= 1
+    assert sim.supervisor.watchdog_events == 1
+    assert spin_until(events_executor, lambda: stub.status and stub.status[-1].drives[0].fault
+                      == DriveStatus.FAULT_WATCHDOG, timeout=10.0)
+    hold = sim.plant.params.drive.hold_current
+    assert all(abs(d.current) <= hold + 1e-9 for d in stub.status[-1].drives)
+
+
+@pytest.mark.parametrize('kind, value, fault', [
+    (InjectFault.Request.TRIP, 0.0, DriveStatus.FAULT_TRIPPED),
+    (InjectFault.Request.STUCK, 0.0, DriveStatus.FAULT_STUCK),
+    (InjectFault.Request.ENCODER_DROPOUT, 1.0, DriveStatus.FAULT_ENCODER),
+    (InjectFault.Request.SUPPLY_SAG, 9.0, DriveStatus.FAULT_UNDER_VOLTAGE),
+    (InjectFault.Request.ENCODER_NOISE, 1e-4, DriveStatus.FAULT_NONE),
+])
+def test_injected_faults_via_the_service(ros_context, node_factory, events_executor, kind,
+                                         value, fault):
+    sim, stub_node = make_sim(node_factory, events_executor, ros_context)
+    stub = StubController(stub_node)
+    assert call(events_executor, stub.arm, SetBool.Request(data=True)).success
+    stub._on_state(JointState())
+    assert spin_until(events_executor, lambda: sim.tick >= 300, timeout=10.0)
+    reply = call(events_executor, stub.inject,
+                 InjectFault.Request(motor='motor_2', kind=kind, value=value))
+    assert reply.success, reply.message
+    start = sim.tick
+    assert spin_until(events_executor, lambda: sim.tick >= start + 300, timeout=10.0)
+    drive = stub.status[-1].drives[1]
+    assert drive.fault == fault
+    if fault == DriveStatus.FAULT_NONE:
+        assert sim.supervisor.armed and drive.armed
+    else:
+        assert not sim.supervisor.armed and not drive.armed and drive.current == 0.0
+    assert all(math.isfinite(x) for m in stub.states[-50:] for x in m.position)
+
+
+def test_bad_commands_are_rejected_counted_and_the_setpoint_kept(ros_context, node_factory,
+                                                                events_executor):
+    sim, stub_node = make_sim(node_factory, events_executor, ros_context)
+    stub = StubController(stub_node)
+    stub.enabled = False
+    before = [d.u_cmd for d in sim.plant.drives]
+    for names, pos in ((list(MOTORS), [0.1, float('nan'), 0.0, 0.0]),
+                       (['motor_1', 'wing'], [0.1, 0.2]),
+                       (list(MOTORS), [0.0, 0.0, float('inf'), 0.0]),
+                       (list(MOTORS), [0.0, 0.0])):
+        msg = JointState(name=names, position=pos)
+        stub.pub.publish(msg)
+    assert spin_until(events_executor, lambda: sim.counters['rejected_commands'] == 4,
+                      timeout=5.0)
+    assert [d.u_cmd for d in sim.plant.drives] == before and sim.tick == 0
+
+
+def test_invalid_startup_parameter_names_it(ros_context):
+    with pytest.raises(StartupError, match='physics_rate'):
+        HwSimNode(context=ros_context,
+                  parameter_overrides=[Parameter('physics_rate', value=6000.5)])
+    with pytest.raises(StartupError, match='drive.resistance'):
+        HwSimNode(context=ros_context,
+                  parameter_overrides=[Parameter('drive.resistance', value=-1.0)])
+
+
+def test_main_exits_2_on_bad_parameters(capsys):
+    assert main(['--ros-args', '-p', 'geometry.b:=0.05']) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'geometry' in err
