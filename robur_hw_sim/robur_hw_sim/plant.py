@@ -40,6 +40,7 @@ from robur_hw_sim.thermal import ThermalParams, winding_temperature
 
 HALF_PI = 0.5 * math.pi
 _BAUMGARTE = 0.2    # fraction of a stuck rotor's position drift removed per step
+_FREE = [None] * 4
 
 
 @dataclass(frozen=True)
@@ -96,6 +97,7 @@ class Plant:
         self._motor_state()
         self.drives = [Drive(d, self.h, self.u[k], self.rng) for k in range(4)]
         self.stuck = [None] * 4
+        self.fast = True                   # False: always take the reference path
         self.q_theta = [0.0, 0.0]          # held aerodynamic torques on θ_f, θ_r (N·m)
         self.aero_out = (0.0, 0.0, 0.0, 0.0)
         self.temperature = [params.thermal.ambient] * 4
@@ -233,13 +235,84 @@ class Plant:
         self.aero_out = (2.0 * flap, 2.0 * pitch, 2.0 * normal, 2.0 * thrust)
 
     def step(self):
-        """Advance one physics step h."""
-        h, t = self.h, self.t
-        half = 0.5 * h
-        drives, u, u_dot = self.drives, self.u, self.u_dot
-        tau = [drives[k].step(u[k], u_dot[k], t) for k in range(4)]
+        """Advance one physics step h (the fast path when the mechanisms are uncoupled)."""
+        drives, u, u_dot, t = self.drives, self.u, self.u_dot, self.t
+        tau0 = drives[0].step(u[0], u_dot[0], t)
+        tau1 = drives[1].step(u[1], u_dot[1], t)
+        tau2 = drives[2].step(u[2], u_dot[2], t)
+        tau3 = drives[3].step(u[3], u_dot[3], t)
         if self.wing is not None and self.steps % self.params.aero_every == 0:
             self._update_aero()
+        theta_f, theta_r = self.kin[0][0], self.kin[1][0]
+        u_old = (u[0], u[1], u[2], u[3])
+        if self.w[1] == 0.0 and self.fast:
+            self._mechanism_step(0, tau0, tau1, self.q_theta[0])
+            self._mechanism_step(1, tau2, tau3, self.q_theta[1])
+        else:
+            self._coupled_step((tau0, tau1, tau2, tau3))
+        if self.stuck != _FREE:
+            self._brake_stuck()
+        self.e_friction += (drives[0].loss * (u[0] - u_old[0]) + drives[1].loss * (u[1] - u_old[1])
+                            + drives[2].loss * (u[2] - u_old[2])
+                            + drives[3].loss * (u[3] - u_old[3]))
+        self.e_aero -= (self.q_theta[0] * (self.kin[0][0] - theta_f)
+                        + self.q_theta[1] * (self.kin[1][0] - theta_r))
+        self.steps += 1
+        self.t = self.steps * self.h
+
+    def _mechanism_step(self, m, tau1, tau2, q_theta):
+        """The leapfrog of the module docstring for one mechanism when W_fr = 0, inlined."""
+        h = self.h
+        half = 0.5 * h
+        two_jr, n2, nm1, n = self._c
+        wmm = self.w[2 * m]
+        _, ja, jp, haa, hap, hpp = self.kin[m]
+        i11, i12, i22 = self.conf[m][:3]
+        i, j = 2 * m, 2 * m + 1
+        p0, p1, v0, v1 = self.p[i], self.p[j], self.v[i], self.v[j]
+        f0 = tau1 * (1.0 - ja) + tau2 * (1.0 + ja) + q_theta * ja
+        f1 = (tau2 - tau1) * (1.0 + jp) + q_theta * jp
+        rot = two_jr * nm1
+        for _ in range(2):
+            td = ja * v0 + jp * v1
+            big = rot * (nm1 * td + n * v1) + wmm * td
+            ph0 = p0 + half * (f0 + big * (haa * v0 + hap * v1))
+            ph1 = p1 + half * (f1 + big * (hap * v0 + hpp * v1))
+            v0, v1 = i11 * ph0 + i12 * ph1, i12 * ph0 + i22 * ph1
+        # Predictor of M(q'): the Jacobian's Taylor step.
+        d0, d1 = h * v0, h * v1
+        ja2, jp2 = ja + haa * d0 + hap * d1, jp + hap * d0 + hpp * d1
+        e1, e2 = nm1 * ja2, nm1 * jp2 + n
+        a11 = two_jr * (n2 + e1 * e1) + wmm * ja2 * ja2
+        a12 = two_jr * e1 * e2 + wmm * ja2 * jp2
+        a22 = two_jr * e2 * e2 + wmm * jp2 * jp2
+        inv = 1.0 / (a11 * a22 - a12 * a12)
+        q = self.q
+        alpha = q[i] + half * (v0 + (a22 * ph0 - a12 * ph1) * inv)
+        phi = q[j] + half * (v1 + (a11 * ph1 - a12 * ph0) * inv)
+        kin = theta_derivatives(*self._abl, alpha, phi)
+        theta, ja, jp, haa, hap, hpp = kin
+        conf = self._config(m, ja, jp)
+        i11, i12, i22 = conf[:3]
+        v0, v1 = i11 * ph0 + i12 * ph1, i12 * ph0 + i22 * ph1
+        td = ja * v0 + jp * v1
+        big = rot * (nm1 * td + n * v1) + wmm * td
+        p0 = ph0 + half * (f0 + big * (haa * v0 + hap * v1))
+        p1 = ph1 + half * (f1 + big * (hap * v0 + hpp * v1))
+        v0, v1 = i11 * p0 + i12 * p1, i12 * p0 + i22 * p1
+        q[i], q[j], self.p[i], self.p[j], self.v[i], self.v[j] = alpha, phi, p0, p1, v0, v1
+        self.kin[m], self.conf[m] = kin, conf
+        td = ja * v0 + jp * v1
+        self.theta_dot[m] = td
+        half_u = theta + phi
+        self.u[i], self.u[j] = alpha - HALF_PI - half_u, alpha - HALF_PI + half_u
+        s = td + v1
+        self.u_dot[i], self.u_dot[j] = v0 - s, v0 + s
+
+    def _coupled_step(self, tau):
+        """The same leapfrog for both mechanisms at once (any W_fr); the reference path."""
+        h = self.h
+        half = 0.5 * h
         kf, kr = self.kin
         qf, qr = self.q_theta
         forces = (tau[0] * (1.0 - kf[1]) + tau[1] * (1.0 + kf[1]) + qf * kf[1],
@@ -254,7 +327,6 @@ class Plant:
             f = self._dtdq(kf, kr, *v)
             ph = [p[i] + half * (forces[i] + f[i]) for i in range(4)]
             v = self._solve(conf_f, conf_r, gf, gr, *ph)
-        # Predictor of M(q'): Jacobian Taylor step J + H Δq.
         q = self.q
         d0, d1, d2, d3 = h * v[0], h * v[1], h * v[2], h * v[3]
         gf2 = (kf[1] + kf[3] * d0 + kf[4] * d1, kf[2] + kf[4] * d0 + kf[5] * d1)
@@ -268,18 +340,9 @@ class Plant:
         gf, gr = (kf[1], kf[2]), (kr[1], kr[2])
         f = self._dtdq(kf, kr, *self._solve(conf_f, conf_r, gf, gr, *ph))
         p_new = [ph[i] + half * (forces[i] + f[i]) for i in range(4)]
-        theta_old = (self.kin[0][0], self.kin[1][0])
         self.q, self.kin, self.conf, self.p = q_new, [kf, kr], [conf_f, conf_r], p_new
         self.v = list(self._solve(conf_f, conf_r, gf, gr, *p_new))
-        u_old = list(u)
         self._motor_state()
-        if any(s is not None for s in self.stuck):
-            self._brake_stuck()
-        for k in range(4):
-            self.e_friction += drives[k].loss * (self.u[k] - u_old[k])
-        self.e_aero -= qf * (kf[0] - theta_old[0]) + qr * (kr[0] - theta_old[1])
-        self.steps += 1
-        self.t = self.steps * h
 
     def _brake_stuck(self):
         """Project q̇ so that each stuck motor's u̇ = −β (u − u_stuck)/h; book the energy."""

@@ -12,9 +12,11 @@ HALF_PI = 0.5 * math.pi
 class CrankCommand:
     """Setpoints of the four motors for cranks turning at 2πf with phases (ϕ_f, ϕ_r)."""
 
-    def __init__(self, geometry, frequency, phi_front, phi_rear, ramp=0.25, alpha0=HALF_PI):
+    def __init__(self, geometry, frequency, phi_front, phi_rear, ramp=0.25, alpha0=HALF_PI,
+                 rear_lead=0.0):
         self.g, self.omega = geometry, 2.0 * math.pi * frequency
         self.phis, self.ramp, self.alpha0 = (phi_front, phi_rear), ramp, alpha0
+        self.leads = (0.0, rear_lead)   # rear crank angle ahead of the front one, rad
 
     def alpha(self, t):
         """(α, α̇) of both mechanisms at time t."""
@@ -26,15 +28,16 @@ class CrankCommand:
     def theta(self, t):
         """θ*(t) of each mechanism (rad) that robur_kinematics predicts."""
         alpha, _ = self.alpha(t)
-        return tuple(float(self.g.theta(alpha, phi)) for phi in self.phis)
+        return tuple(float(self.g.theta(alpha + lead, phi))
+                     for phi, lead in zip(self.phis, self.leads))
 
     def setpoints(self, t):
         """[(u, u̇, τ_ff)] for motor_1..4 at time t."""
         alpha, alpha_dot = self.alpha(t)
         out = []
-        for phi in self.phis:
-            u1, u2 = self.g.motor_angles(alpha, phi)
-            w1, w2 = self.g.motor_velocities(alpha, phi, alpha_dot, 0.0)
+        for phi, lead in zip(self.phis, self.leads):
+            u1, u2 = self.g.motor_angles(alpha + lead, phi)
+            w1, w2 = self.g.motor_velocities(alpha + lead, phi, alpha_dot, 0.0)
             out += [(float(u1), float(w1), 0.0), (float(u2), float(w2), 0.0)]
         return out
 

@@ -157,3 +157,19 @@ def test_aero_matches_design_order_of_magnitude():
                           amplitude, 4.0)
     assert hover['power'] < 0.5 * forward['power']         # no forward speed: underestimate
     assert 0.5 < hover['power'] < 6.0                      # DESIGN.md's 2-4 W, same order
+
+
+def test_fast_path_equals_the_reference_path():
+    def make(fast):
+        plant = Plant(PlantParams(), alpha=(1.0, 2.0), phi=(0.5, 0.2))
+        plant.fast = fast
+        sup = Supervisor(plant)
+        sup.arm(True, 0.0)
+        return plant, sup
+    (a, sa), (b, sb) = make(True), make(False)
+    command = CrankCommand(G, 4.0, 0.5, 0.2, alpha0=1.0)
+    run(a, sa, command, 200)
+    run(b, sb, command, 200)
+    # Same algorithm, operations ordered differently: equal to rounding.
+    for x, y in ((a.q, b.q), (a.p, b.p), (a.u, b.u), ([a.e_elec, a.e_aero], [b.e_elec, b.e_aero])):
+        assert x == pytest.approx(y, rel=1e-10, abs=1e-12)

@@ -1,0 +1,191 @@
+"""Motor sizing over Table 1: the plant driven by the ideal crank feed-forward, per regime and frequency.
+
+For each Table 1 regime (``robur_kinematics.table1``, its adopted reading) at 3, 4 and
+5 Hz: cranks at α̇ = 2πf (eq 8), the front phase giving the regime's preset dihedral
+semi-amplitude, the rear crank a quarter turn ahead with the phase giving the preset
+shoulder-incidence semi-amplitude (direct gear; incidence nose-down on the downstroke),
+the flight speed the middle of the band, the mean incidence trimmed so that the
+beat-mean lift carries the 0.5 kg bird. The plant (drives, losses, aero) runs to a
+periodic state, then one measures over whole beats: peak and RMS output torque and
+peak speed per motor, mean electrical and mechanical power per motor and in total,
+W/kg against the paper's 20-50 W/kg, each motor against its 30 W rating.
+
+The paper's energy claim: the same wing motion (the measured θ(t) of both mechanisms)
+produced by a direct reciprocating drive with the same motors and gears, two motors
+per axis, on the frame (``direct_drive_energy``): torque W θ̈ − Q_aero shared by the
+two motors plus their rotors' N² J_r θ̈, gear and friction losses as in ``drive``,
+V = R i + Ke N θ̇ (L di/dt has zero mean over a beat). Energies per beat are given
+with regeneration into the bus and without it (a bus that cannot take current back).
+"""
+import math
+import sys
+import time
+from dataclasses import replace
+
+from robur_kinematics import DEFAULT_GEOMETRY
+from robur_kinematics import table1
+
+from robur_hw_sim.aero import WingAero, trim_mean_pitch
+from robur_hw_sim.faults import Supervisor
+from robur_hw_sim.plant import Plant, PlantParams
+from robur_hw_sim.scenario import CrankCommand
+
+FREQUENCIES = (3.0, 4.0, 5.0)
+RATED_POWER = 30.0          # W per motor (the paper)
+BIRD_MASS = 0.5             # kg
+PAPER_W_PER_KG = (20.0, 50.0)
+SETTLE = 0.75               # s of sim time before measuring
+BEATS = 2
+
+
+def _case_params(base, regime, frequency):
+    speed = 0.5 * sum(regime.speed)
+    dihedral = table1.preset_semi_amplitude(regime, 'dihedral')
+    incidence = table1.preset_semi_amplitude(regime, 'shoulder_incidence')
+    aero = replace(base.aero, flight_speed=speed)
+    aero = replace(aero, mean_pitch=trim_mean_pitch(aero, dihedral, frequency,
+                                                     incidence_amplitude=incidence))
+    return replace(base, aero=aero), dihedral, incidence
+
+
+def run_case(regime, frequency, base=None):
+    """Run one regime at one frequency; returns a dict of the measured figures."""
+    base = base or PlantParams()
+    params, dihedral, incidence = _case_params(base, regime, frequency)
+    g = params.geometry
+    phi_f = float(g.phase_for_amplitude(dihedral))
+    k_r = params.gear_ratio
+    phi_r = float(g.phase_for_amplitude(incidence / k_r)) if incidence > 0 else 0.0
+    plant = Plant(params, alpha=(0.5 * math.pi, math.pi), phi=(phi_f, phi_r))   # rear lead π/2
+    sup = Supervisor(plant)
+    sup.arm(True, 0.0)
+    lead = 0.5 * math.pi
+    command = CrankCommand(g, frequency, phi_f, phi_r, rear_lead=lead)
+    substeps = 10
+    period = substeps * plant.h
+
+    def tick():
+        t = plant.t
+        sup.command(command.setpoints(t), t)
+        sup.check(t)
+        plant.advance(substeps)
+
+    while plant.t < SETTLE - 1e-9:
+        tick()
+    ticks = int(round(BEATS / frequency / period))
+    e0 = [d.e_elec for d in plant.drives]
+    peak_t, sq_t, peak_w, mech = [0.0] * 4, [0.0] * 4, [0.0] * 4, [0.0] * 4
+    no_regen = 0.0
+    trace = []
+    aero0 = plant.e_aero
+    for _ in range(ticks):
+        before = [d.e_elec for d in plant.drives]
+        tick()
+        for k, d in enumerate(plant.drives):
+            torque = d.tau_em - d.loss
+            peak_t[k] = max(peak_t[k], abs(torque))
+            sq_t[k] += torque * torque
+            peak_w[k] = max(peak_w[k], abs(plant.u_dot[k]))
+            mech[k] += torque * plant.u_dot[k] * period
+            no_regen += max(d.e_elec - before[k], 0.0)
+        trace.append((plant.theta[0], plant.theta_dot[0], plant.theta[1], plant.theta_dot[1],
+                      plant.q_theta[0], plant.q_theta[1]))
+    span = ticks * period
+    elec = [(d.e_elec - e0[k]) / span for k, d in enumerate(plant.drives)]
+    total = sum(elec)
+    direct = direct_drive_energy(params, trace, period)
+    return {
+        'regime': regime.name, 'frequency': frequency, 'speed': params.aero.flight_speed,
+        'dihedral_deg': math.degrees(dihedral), 'incidence_deg': math.degrees(incidence),
+        'peak_torque': peak_t, 'rms_torque': [math.sqrt(s / ticks) for s in sq_t],
+        'peak_speed': peak_w, 'electrical_power': elec, 'mechanical_power': [m / span
+                                                                           for m in mech],
+        'total_electrical': total, 'aero_power': (plant.e_aero - aero0) / span,
+        'w_per_kg': total / BIRD_MASS, 'over_rating': [p > RATED_POWER for p in elec],
+        'crank_energy_per_beat': total * span / BEATS,
+        'crank_energy_per_beat_no_regen': no_regen / BEATS,
+        'direct_energy_per_beat': direct[0] / BEATS,
+        'direct_energy_per_beat_no_regen': direct[1] / BEATS,
+        'faults': [int(f) for f in sup.faults], 'current_limited': any(d.limited
+                                                                      for d in plant.drives),
+    }
+
+
+def direct_drive_energy(params, trace, period):
+    """(E with regeneration, E without) of a direct drive reproducing ``trace`` (J).
+
+    trace rows: (θ_f, θ̇_f, θ_r, θ̇_r, Q_θf, Q_θr) sampled every ``period`` over whole
+    beats; θ̈ by central differences (periodic wrap).
+    """
+    d, inertia = params.drive, params.inertia
+    k_r = params.gear_ratio
+    axes = ((1, 4, 2.0 * (inertia.wing_flap + inertia.link)),
+            (3, 5, 2.0 * (inertia.wing_pitch * k_r * k_r + inertia.link)))
+    n, kt = d.gear_ratio, d.kt
+    with_regen = without = 0.0
+    rows = len(trace)
+    for rate, load, inertia_axis in axes:
+        for j in range(rows):
+            w = trace[j][rate]
+            acc = (trace[(j + 1) % rows][rate] - trace[j - 1][rate]) / (2.0 * period)
+            per_motor = 0.5 * (inertia_axis * acc - trace[j][load]) + n * n * d.j_rotor * acc
+            sign = math.copysign(1.0, w) if w != 0.0 else 0.0
+            friction = sign * n * d.coulomb + n * n * d.viscous * w
+            needed = per_motor + friction
+            motoring = needed * sign > 0.0
+            tau_em = needed / (d.gear_efficiency if motoring else 2.0 - d.gear_efficiency)
+            current = tau_em / (n * kt)
+            power = 2.0 * (d.resistance * current + kt * n * w) * current   # two motors
+            with_regen += power * period
+            without += max(power, 0.0) * period
+    return with_regen, without
+
+
+def run_all(base=None, frequencies=FREQUENCIES):
+    """Every Table 1 regime at every frequency: a list of ``run_case`` dicts."""
+    return [run_case(regime, f, base) for regime in table1.REGIMES for f in frequencies]
+
+
+def format_table(rows):
+    """The sizing report as text."""
+    out = ['Sizing: ideal crank feed-forward over Table 1 (preset semi-amplitudes, '
+           f'{table1.READING} reading), plant at '
+           f'{PlantParams().physics_rate:g} Hz, motors m1..m4 (front u1 u2, rear u1 u2)',
+           '']
+    head = (f'{"regime":<11}{"f Hz":>5}{"DI°":>6}{"SINC°":>6}  '
+            f'{"peak τ N·m (m1..m4)":<24}{"rms τ N·m":<24}{"peak u̇ rad/s":<24}'
+            f'{"P_el W":<24}{"P_mech W":<24}{"total W":>8}{"W/kg":>7}{"aero W":>7}')
+    out.append(head)
+    for r in rows:
+        def four(key, fmt='{:5.2f}'):
+            return ' '.join(fmt.format(x) for x in r[key]).ljust(24)
+        over = ' >30W!' if any(r['over_rating']) else ''
+        out.append(f'{r["regime"]:<11}{r["frequency"]:>5g}{r["dihedral_deg"]:>6.1f}'
+                   f'{r["incidence_deg"]:>6.1f}  {four("peak_torque")}{four("rms_torque")}'
+                   f'{four("peak_speed", "{:5.1f}")}{four("electrical_power", "{:5.1f}")}'
+                   f'{four("mechanical_power", "{:5.1f}")}{r["total_electrical"]:>8.1f}'
+                   f'{r["w_per_kg"]:>7.1f}{r["aero_power"]:>7.1f}{over}')
+    out += ['', f'paper: {PAPER_W_PER_KG[0]:g}-{PAPER_W_PER_KG[1]:g} W/kg at 10-12 m/s; each '
+            f'motor rated {RATED_POWER:g} W', '',
+            'energy per wing beat, J: crank drive (this mechanism) vs direct reciprocating '
+            'drive, same wing motion, same motors',
+            f'{"regime":<11}{"f Hz":>5}{"crank":>9}{"direct":>9}{"ratio":>7}'
+            f'{"crank*":>9}{"direct*":>9}{"ratio*":>7}   (* = no regeneration)']
+    for r in rows:
+        c, d = r['crank_energy_per_beat'], r['direct_energy_per_beat']
+        cn, dn = r['crank_energy_per_beat_no_regen'], r['direct_energy_per_beat_no_regen']
+        out.append(f'{r["regime"]:<11}{r["frequency"]:>5g}{c:>9.3f}{d:>9.3f}{d / c:>7.2f}'
+                   f'{cn:>9.3f}{dn:>9.3f}{dn / cn:>7.2f}')
+    return '\n'.join(out)
+
+
+def main(argv=None):
+    start = time.perf_counter()
+    rows = run_all()
+    print(format_table(rows))
+    print(f'\n({len(rows)} cases in {time.perf_counter() - start:.1f} s wall)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,36 @@
+"""Sizing: the figures of one Table 1 case are consistent; the direct-drive model is sound."""
+import math
+
+import pytest
+from robur_kinematics import table1
+
+from robur_hw_sim.drive import DriveParams
+from robur_hw_sim.plant import PlantParams
+from robur_hw_sim.sizing import direct_drive_energy, format_table, run_case
+
+
+def test_one_case_is_consistent():
+    row = run_case(table1.REGIMES[1], 4.0)
+    assert row['faults'] == [0, 0, 0, 0]
+    assert row['speed'] == pytest.approx(11.0)
+    assert row['total_electrical'] == pytest.approx(sum(row['electrical_power']))
+    # Electrical in exceeds mechanical out exceeds aerodynamic power: losses on the way.
+    assert row['total_electrical'] > sum(row['mechanical_power']) > row['aero_power'] > 0.0
+    assert all(0.0 < t < 1.8 for t in row['peak_torque'])
+    assert all(r <= p for r, p in zip(row['rms_torque'], row['peak_torque']))
+    omega = 2.0 * math.pi * 4.0
+    assert all(omega < w < 2.0 * omega for w in row['peak_speed'])   # u̇ = α̇(1 ∓ Jα)
+    assert row['crank_energy_per_beat_no_regen'] >= row['crank_energy_per_beat']
+    assert row['w_per_kg'] == pytest.approx(row['total_electrical'] / 0.5)
+    assert 'energy per wing beat' in format_table([row])
+
+
+def test_direct_drive_of_pure_inertia_without_losses_costs_nothing_with_regeneration():
+    lossless = DriveParams(resistance=0.0, coulomb=0.0, viscous=0.0, gear_efficiency=1.0)
+    params = PlantParams(drive=lossless)
+    period, f, amp = 1e-3, 4.0, 0.3
+    w = 2.0 * math.pi * f
+    trace = [(amp * math.sin(w * k * period), amp * w * math.cos(w * k * period), 0.0, 0.0,
+              0.0, 0.0) for k in range(250)]
+    regen, none = direct_drive_energy(params, trace, period)
+    assert abs(regen) < 1e-3 * none and none > 0.0
