@@ -7,6 +7,7 @@ joints ``JOINTS`` (rad, rad/s, rad/s²). Between points the window is the cubic
 Hermite through the given positions and velocities, so interpolation agrees with
 the velocities the generator sent; on the grid it returns the samples exactly.
 """
+import bisect
 import math
 
 import numpy as np
@@ -37,6 +38,10 @@ class Window:
         self.accelerations = (np.zeros_like(self.positions) if accelerations is None
                               else np.asarray(accelerations, dtype=float))
         self.end_ns = self.start_ns + round(self.times[-1] * NS)
+        # Plain lists for the per-tick scalar path (numpy costs more than it saves on 2 values).
+        self._t = self.times.tolist()
+        self._y = self.positions.T.tolist()
+        self._v = self.velocities.T.tolist()
 
     def covers(self, t_ns):
         return self.start_ns <= t_ns <= self.end_ns
@@ -45,6 +50,26 @@ class Window:
         """(θ, θ̇, θ̈) at absolute time(s) t (s), cubic Hermite; clamped to the window's span."""
         return hermite(np.asarray(t, dtype=float) - self.start, self.times, self.positions,
                        self.velocities)
+
+    def at(self, t):
+        """(θ, θ̇) lists at one absolute time t (s): the same Hermite, scalar and fast."""
+        local = t - self.start
+        x = min(max(local, self._t[0]), self._t[-1])
+        i = min(max(bisect.bisect_right(self._t, x) - 1, 0), len(self._t) - 2)
+        t0, t1 = self._t[i], self._t[i + 1]
+        h = t1 - t0
+        s = (x - t0) / h
+        s2, s3 = s * s, s * s * s
+        h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, 3 * s2 - 2 * s3, s3 - s2
+        d00, d10, d01, d11 = 6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, 6 * s - 6 * s2, 3 * s2 - 2 * s
+        y0, y1, v0, v1 = self._y[i], self._y[i + 1], self._v[i], self._v[i + 1]
+        theta = [h00 * a + h10 * h * b + h01 * c + h11 * h * d
+                 for a, b, c, d in zip(y0, v0, y1, v1)]
+        if x != local:  # held outside the window, as ``hermite`` does
+            return theta, [0.0, 0.0]
+        theta_dot = [(d00 * a + d01 * c) / h + d10 * b + d11 * d
+                     for a, b, c, d in zip(y0, v0, y1, v1)]
+        return theta, theta_dot
 
     def max_abs(self):
         """(2,) max |θ*| over the window: the paper's ϕd comes from it (eq 8 inverse)."""
@@ -75,34 +100,38 @@ def sample(waveform, start_ns, sample_period_ns, count):
     return Window(start_ns, offsets / NS, theta, theta_dot, theta_ddot)
 
 
+REJECTIONS = ('joint_names', 'empty', 'lengths', 'non_finite', 'non_monotonic', 'unreachable')
+
+
 def validate(joint_names, times, positions, velocities, accelerations):
-    """Why a received trajectory is unusable, or None; plus its joint order.
+    """Why a received trajectory is unusable; plus its joint order.
 
     joint_names: sequence of str; times: (n,) s from the header stamp; positions,
-    velocities, accelerations: one sequence per point. Returns (reason, order)
-    with ``order[i]`` the message column of JOINTS[i].
+    velocities, accelerations: one sequence per point. Returns (code, reason,
+    order): code one of REJECTIONS and a reason string, or (None, None, order) with
+    ``order[i]`` the message column of JOINTS[i].
     """
     names = list(joint_names)
     if sorted(names) != sorted(JOINTS) or len(names) != len(JOINTS):
-        return f'joint names {names} are not {list(JOINTS)}', None
+        return 'joint_names', f'joint names {names} are not {list(JOINTS)}', None
     order = [names.index(j) for j in JOINTS]
     n = len(times)
     if n < 2:
-        return f'{n} point(s): a window needs at least 2', None
+        return 'empty', f'{n} point(s): a window needs at least 2', None
     for kind, rows, optional in (('positions', positions, False),
                                  ('velocities', velocities, False),
                                  ('accelerations', accelerations, True)):
         for i, row in enumerate(rows):
             if len(row) != len(JOINTS) and not (optional and len(row) == 0):
-                return (f'point {i} has {len(row)} {kind}, expected {len(JOINTS)}'
-                        + (' or none' if optional else '')), None
+                return 'lengths', (f'point {i} has {len(row)} {kind}, expected {len(JOINTS)}'
+                                   + (' or none' if optional else '')), None
             if not all(math.isfinite(x) for x in row):
-                return f'point {i} has a NaN or infinite value in {kind}', None
+                return 'non_finite', f'point {i} has a NaN or infinite value in {kind}', None
     t = np.asarray(times, dtype=float)
     if not np.all(np.isfinite(t)) or t[0] < 0.0:
-        return 'time_from_start must be finite and not negative', None
+        return 'non_monotonic', 'time_from_start must be finite and not negative', None
     step = np.diff(t)
     if not np.all(step > 0.0):
         i = int(np.argmin(step > 0.0)) + 1
-        return f'time_from_start is not increasing at point {i}', None
-    return None, order
+        return 'non_monotonic', f'time_from_start is not increasing at point {i}', None
+    return None, None, order

@@ -47,23 +47,23 @@ def good():
 
 
 def test_a_good_window_passes_and_joint_order_is_resolved():
-    reason, order = validate(*good())
-    assert reason is None and order == [0, 1]
+    code, reason, order = validate(*good())
+    assert code is None and reason is None and order == [0, 1]
     names, *rest = good()
-    assert validate(list(reversed(names)), *rest) == (None, [1, 0])
+    assert validate(list(reversed(names)), *rest) == (None, None, [1, 0])
 
 
-@pytest.mark.parametrize('case, message', [
-    ('nan position', 'NaN or infinite value in positions'),
-    ('inf velocity', 'NaN or infinite value in velocities'),
-    ('empty', '0 point'),
-    ('non-monotonic', 'not increasing at point 3'),
-    ('wrong names', 'joint names'),
-    ('short positions', 'point 2 has 1 positions'),
-    ('no velocities', 'point 0 has 0 velocities'),
-    ('negative time', 'not negative'),
+@pytest.mark.parametrize('case, expected_code, message', [
+    ('nan position', 'non_finite', 'NaN or infinite value in positions'),
+    ('inf velocity', 'non_finite', 'NaN or infinite value in velocities'),
+    ('empty', 'empty', '0 point'),
+    ('non-monotonic', 'non_monotonic', 'not increasing at point 3'),
+    ('wrong names', 'joint_names', 'joint names'),
+    ('short positions', 'lengths', 'point 2 has 1 positions'),
+    ('no velocities', 'lengths', 'point 0 has 0 velocities'),
+    ('negative time', 'non_monotonic', 'not negative'),
 ])
-def test_bad_windows_are_rejected_with_a_reason(case, message):
+def test_bad_windows_are_rejected_with_a_reason(case, expected_code, message):
     names, times, positions, velocities, accelerations = good()
     if case == 'nan position':
         positions[1] = [math.nan, 0.0]
@@ -81,5 +81,14 @@ def test_bad_windows_are_rejected_with_a_reason(case, message):
         velocities = [[]] * len(times)
     elif case == 'negative time':
         times[0] = -0.1
-    reason, order = validate(names, times, positions, velocities, accelerations)
-    assert order is None and message in reason
+    code, reason, order = validate(names, times, positions, velocities, accelerations)
+    assert order is None and code == expected_code and message in reason
+
+
+def test_scalar_path_matches_the_vector_one():
+    window = sample(wave(), 13_000_000, 3 * PERIOD_NS, 100)
+    for t in (0.013, 0.0131, 0.0187, 0.2, 0.31, 0.5):
+        theta, theta_dot, _ = window.evaluate(t)
+        got, got_dot = window.at(t)
+        assert got == pytest.approx(theta.tolist(), abs=1e-13)
+        assert got_dot == pytest.approx(theta_dot.tolist(), abs=1e-10)

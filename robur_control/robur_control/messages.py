@@ -1,0 +1,71 @@
+"""Message ⇄ plain-array translation for the trajectory window and the motor commands (no rclpy)."""
+from builtin_interfaces.msg import Duration, Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from robur_control.window import JOINTS, NS, Window, validate
+
+MOTORS = ('motor_1', 'motor_2', 'motor_3', 'motor_4')
+
+
+def stamp(t_ns):
+    return Time(sec=int(t_ns // NS), nanosec=int(t_ns % NS))
+
+
+def stamp_ns(msg_stamp):
+    return msg_stamp.sec * NS + msg_stamp.nanosec
+
+
+def window_to_msg(window):
+    """JointTrajectory of a Window: header stamp = window start, joints ``JOINTS``."""
+    msg = JointTrajectory()
+    msg.header.stamp = stamp(window.start_ns)
+    msg.joint_names = list(JOINTS)
+    pos, vel, acc = (x.T.tolist() for x in (window.positions, window.velocities,
+                                            window.accelerations))
+    points = []
+    for i, t in enumerate(window.times.tolist()):
+        offset = round(t * NS)
+        points.append(JointTrajectoryPoint(
+            positions=pos[i], velocities=vel[i], accelerations=acc[i],
+            time_from_start=Duration(sec=offset // NS, nanosec=offset % NS)))
+    msg.points = points
+    return msg
+
+
+def window_from_msg(msg):
+    """(Window, None, None) or (None, code, reason) for a received JointTrajectory."""
+    points = msg.points
+    times = [p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in points]
+    positions = [p.positions for p in points]
+    velocities = [p.velocities for p in points]
+    accelerations = [p.accelerations for p in points]
+    code, reason, order = validate(msg.joint_names, times, positions, velocities, accelerations)
+    if code is not None:
+        return None, code, reason
+
+    def columns(rows):
+        return [[row[j] for row in rows] for j in order] if rows and len(rows[0]) else None
+
+    return (Window(stamp_ns(msg.header.stamp), times, columns(positions), columns(velocities),
+                   columns(accelerations)), None, None)
+
+
+def motor_command(t_ns, positions, velocities):
+    msg = JointState()
+    msg.header.stamp = stamp(t_ns)
+    msg.name = list(MOTORS)
+    msg.position = positions
+    msg.velocity = velocities
+    return msg
+
+
+def diagnostics(name, ok, message, values, now):
+    """DiagnosticArray with one status ``name`` (OK or WARN) and ``values`` as strings."""
+    status = DiagnosticStatus(level=DiagnosticStatus.OK if ok else DiagnosticStatus.WARN,
+                              name=name, message=message, hardware_id='robur')
+    status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+    msg = DiagnosticArray(status=[status])
+    msg.header.stamp = now.to_msg()
+    return msg

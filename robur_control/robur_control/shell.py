@@ -1,0 +1,31 @@
+"""main() of both nodes: rclpy init, one EventsExecutor, clean shutdown, exit 2 on bad parameters."""
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+
+from robur_control.params import StartupError
+
+
+def run_node(node_class, argv=None):
+    """Build ``node_class()`` and spin it until SIGINT/SIGTERM; returns the exit code."""
+    rclpy.init(args=argv if argv is not None else sys.argv)
+    try:
+        try:
+            node = node_class()
+        except StartupError as error:
+            print(f'{node_class.__name__}: invalid parameter {error}', file=sys.stderr)
+            return 2
+        executor = EventsExecutor()
+        executor.add_node(node)
+        try:
+            executor.spin()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            executor.shutdown(timeout_sec=1.0)
+            node.destroy_node()
+        return 0
+    finally:
+        rclpy.try_shutdown()

@@ -1,0 +1,223 @@
+"""The controller's core without ROS: which reference is in force, measurement, both laws.
+
+``Tracker`` holds the state machine of the controller node (DESIGN.md §4 states
+``waiting_for_joint_states`` → ``waiting_for_trajectory`` → ``tracking`` ⇄
+``resting``) and runs one tick for both mechanisms. Joint space is (dihedral,
+shoulder incidence); mechanism space is (θ_front, θ_rear), related by the
+conical-gear function of ``robur_kinematics`` (linear, so it maps velocities too).
+
+- Start: the laws begin at the measured (α, ϕ) with zero rates, and the reference
+  is crossfaded from the held measured θ to the trajectory over ``start_blend``.
+- Stale trajectory (no valid window for ``timeout`` s, or none covering the next
+  tick): a quintic from the commanded θ, θ̇ to the rest angles over ``rest_time``,
+  the nominal crank rate ramped to zero; then held. A new window blends back in.
+"""
+import math
+from collections import namedtuple
+from dataclasses import dataclass
+
+import numpy as np
+
+from robur_kinematics import rear_for_incidence
+from robur_control.blend import Transition
+from robur_control.law import MechanismLaw
+from robur_control.waveforms import Constant
+from robur_control.window import NS, Window
+
+STATES = ('waiting_for_joint_states', 'waiting_for_trajectory', 'tracking', 'resting')
+MEASUREMENTS = ('wing_encoders', 'motor_angles')
+HALF_PI = 0.5 * math.pi
+# Keep ϕd this far inside the reachable amplitude when a rest angle sets it.
+_REST_MARGIN = 0.05
+
+Measurement = namedtuple('Measurement', 'u dihedral shoulder_incidence')
+Measurement.__doc__ = """/joint_states content: u = (u1, u2, u3, u4) rad, wing angles rad."""
+
+Tick = namedtuple('Tick', 'commands theta_desired theta_dot_desired theta_measured phi_desired '
+                          'mode')
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Controller settings besides the law's (SI, rad)."""
+
+    measurement: str = 'wing_encoders'
+    timeout: float = 0.2            # s without a valid window before resting
+    rest_angles: tuple = (0.0, 0.0)  # (dihedral, shoulder incidence), rad
+    rest_time: float = 0.5          # s to reach the rest angles
+    start_blend: float = 0.5        # s to blend from the measured θ into a trajectory
+    gear_mode: str = 'direct'
+    gear_ratio: float = 1.0
+
+
+def phi_from_motor_angles(geometry, alpha, half, guess):
+    """ϕ with ϕ + θ(α, ϕ) = (u2 − u1)/2 = ``half``: scalar Newton from ``guess``.
+
+    A few steps from a nearby ϕ (the last one) converge; otherwise the bracketed
+    solve of ``Geometry.from_motor_angles`` decides.
+    """
+    phi = guess
+    for _ in range(4):
+        theta, _, j_phi = geometry.theta_jacobian_scalar(alpha, phi)
+        step = (phi + theta - half) / (1.0 + j_phi)
+        phi -= step
+        if abs(step) < 1e-13:
+            return phi
+    return float(geometry.from_motor_angles(alpha - HALF_PI - half, alpha - HALF_PI + half)[1])
+
+
+class Tracker:
+    """Both mechanisms' laws, the reference in force and the controller state."""
+
+    def __init__(self, geometry, law_config, config):
+        self.g, self.law_config, self.c = geometry, law_config, config
+        self.state = STATES[0]
+        self.laws = None
+        self.window = None          # newest valid window, mechanism space
+        self.previous = None        # the window before it (the newest may start later)
+        self.phi_desired = (0.0, 0.0)
+        self.frequency = (0.0, 0.0)
+        self.last_window_time = -math.inf
+        self.blend_from = None      # reference being blended out, and the blend start
+        self.blend_start = 0.0
+        self.rest_reference = None
+        self.rest_start = 0.0
+        self.rest_frequency = (0.0, 0.0)
+        self.dt = law_config.period
+        self.last = None            # last Tick
+
+    # -- inputs ------------------------------------------------------------------
+
+    def mechanism_space(self, dihedral, incidence):
+        """(θ_front, θ_rear) for joint values/rates (the gear map is linear)."""
+        return dihedral, rear_for_incidence(incidence, dihedral, self.c.gear_mode,
+                                            self.c.gear_ratio)
+
+    def accept_window(self, window, now):
+        """Take a validated joint-space window; returns (code, reason) if unreachable, else None."""
+        front, rear = self.mechanism_space(window.positions[0], window.positions[1])
+        reach = self.g.theta_reach
+        peak = (float(np.abs(front).max()), float(np.abs(rear).max()))
+        for name, value in zip(('dihedral', 'rear mechanism'), peak):
+            if value > reach:
+                return 'unreachable', (f'{name} reaches {math.degrees(value):.2f}°, beyond the '
+                                       f'mechanism reach {math.degrees(reach):.2f}°')
+        velocities = self.mechanism_space(window.velocities[0], window.velocities[1])
+        accelerations = self.mechanism_space(window.accelerations[0], window.accelerations[1])
+        mech = Window(window.start_ns, window.times, np.vstack([front, rear]),
+                      np.vstack(velocities), np.vstack(accelerations))
+        # Per window, not per tick: ϕd from max |θ*| (eq 8 inverse) and the beat frequency.
+        mech.phi_desired = tuple(float(p) for p in self.g.phase_for_amplitude(mech.max_abs()))
+        mech.frequency = (mech.beat_frequency(0), mech.beat_frequency(1))
+        if self.window is None or mech.start_ns > self.window.start_ns:
+            self.previous = self.window
+        self.window = mech
+        self.last_window_time = now
+        return None
+
+    def measure(self, m):
+        """((θm, ϕm, α, ϕ) front, rear) from a Measurement, per the ``measurement`` setting."""
+        wings = self.mechanism_space(m.dihedral, m.shoulder_incidence)
+        out = []
+        for i in range(2):
+            u1, u2 = m.u[2 * i], m.u[2 * i + 1]
+            alpha = 0.5 * (u1 + u2) + HALF_PI
+            if self.c.measurement == 'wing_encoders':
+                theta = float(wings[i])
+                phi = 0.5 * (u2 - u1) - theta
+            else:
+                guess = self.laws[i].phi if self.laws else 0.5 * (u2 - u1)
+                phi = phi_from_motor_angles(self.g, alpha, 0.5 * (u2 - u1), guess)
+                theta = self.g.theta_jacobian_scalar(alpha, phi)[0]
+            out.append((theta, phi, alpha))
+        return out
+
+    # -- the tick ----------------------------------------------------------------
+
+    def tick(self, t_ns, measurement):
+        """One control tick at t_ns for a Measurement; returns a Tick.
+
+        Until a trajectory arrives, the reference is the measured θ held, at rest.
+        """
+        t = t_ns / NS
+        measured = self.measure(measurement)
+        if self.laws is None:
+            self.laws = [MechanismLaw(self.g, self.law_config, alpha, phi)
+                         for _, phi, alpha in measured]
+            self.hold = Constant([theta for theta, _, _ in measured])
+            self.phi_desired = tuple(phi for _, phi, _ in measured)
+            self.state = STATES[1]
+        self._update_state(t, t_ns)
+        theta_star, theta_next, theta_dot, frequency, phi_desired = self._reference(t, t_ns)
+        commands = [law.step(theta_star[i], theta_next[i], phi_desired[i], frequency[i],
+                             measured[i][0], measured[i][1])
+                    for i, law in enumerate(self.laws)]
+        self.last = Tick(commands, theta_star, theta_dot, [m[0] for m in measured], phi_desired,
+                         'rest' if self.state == 'resting' else self.law_config.mode)
+        return self.last
+
+    def _covering(self, t_ns):
+        next_ns = t_ns + round(self.dt * NS)
+        for window in (self.window, self.previous):
+            if window is not None and window.covers(t_ns) and window.covers(next_ns):
+                return window
+        return None
+
+    def _update_state(self, t, t_ns):
+        window = self._covering(t_ns)
+        fresh = window is not None and t - self.last_window_time <= self.c.timeout
+        if self.state in (STATES[1], 'resting') and fresh:
+            # Blend out of whatever was in force (the hold, or the rest motion).
+            self.blend_from = self.rest_reference or self.hold
+            self.blend_start, self.state = t, 'tracking'
+            self.rest_reference = None
+        elif self.state == 'tracking' and not fresh:
+            self._start_rest(t)
+
+    def _start_rest(self, t):
+        last = self.last
+        theta = [c.theta for c in last.commands] if last else list(self.hold.values)
+        theta_dot = ([c.j_alpha * c.alpha_dot + c.j_phi * c.phi_dot for c in last.commands]
+                     if last else [0.0, 0.0])
+        rest = self.mechanism_space(*self.c.rest_angles)
+        self.rest_reference = Transition(t, self.c.rest_time, theta, theta_dot, (0.0, 0.0), rest)
+        self.rest_start, self.rest_frequency = t, self.frequency
+        reach = self.g.theta_reach
+        self.phi_desired = tuple(
+            max(p, float(self.g.phase_for_amplitude(min(abs(r) + _REST_MARGIN, reach))))
+            for p, r in zip(self.phi_desired, rest))
+        self.state = 'resting'
+
+    def _reference(self, t, t_ns):
+        """θ*(t), θ*(t + Δt), θ̇*(t), f, ϕd per mechanism, for the state in force."""
+        times = np.array([t, t + self.dt])
+        if self.state == STATES[1]:
+            theta = self.hold.values
+            return theta, theta, (0.0, 0.0), (0.0, 0.0), self.phi_desired
+        if self.state == 'resting':
+            theta, theta_dot, _ = self.rest_reference.evaluate(times)
+            fade = 1.0 - _weight((t - self.rest_start) / self.c.rest_time)
+            frequency = tuple(f * fade for f in self.rest_frequency)
+            return theta[:, 0], theta[:, 1], theta_dot[:, 0], frequency, self.phi_desired
+        window = self._covering(t_ns)
+        theta, theta_dot = window.at(t)
+        theta_next = window.at(t + self.dt)[0]
+        phi_desired, frequency = window.phi_desired, window.frequency
+        if self.blend_from is not None:
+            old, old_dot, _ = self.blend_from.evaluate(times)
+            w, w_next = _weight((t - self.blend_start) / self.c.start_blend), _weight(
+                (t + self.dt - self.blend_start) / self.c.start_blend)
+            theta_next = [o + w_next * (x - o) for o, x in zip(old[:, 1], theta_next)]
+            theta = [o + w * (x - o) for o, x in zip(old[:, 0], theta)]
+            theta_dot = [o + w * (x - o) for o, x in zip(old_dot[:, 0], theta_dot)]  # reported
+            frequency = tuple(w * f for f in frequency)
+            if w >= 1.0:
+                self.blend_from = None
+        self.phi_desired, self.frequency = phi_desired, frequency
+        return theta, theta_next, theta_dot, frequency, phi_desired
+
+
+def _weight(tau):
+    """The quintic smoothstep S(τ) of ``waveforms.smoothstep``, for one float."""
+    tau = min(max(tau, 0.0), 1.0)
+    return tau * tau * tau * (10.0 + tau * (6.0 * tau - 15.0))

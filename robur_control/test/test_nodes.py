@@ -1,0 +1,272 @@
+"""Both nodes with a stub lockstep plant in one process, on the harness's context, sim time."""
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+
+from robur_testing import spin_until
+
+from diagnostic_msgs.msg import DiagnosticArray
+from robur_msgs.srv import SetFlightRegime
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from robur_control.controller_node import ControllerNode
+from robur_control.generator_node import TrajectoryGeneratorNode
+from robur_control.messages import stamp_ns, window_from_msg, window_to_msg
+from robur_control.params import StartupError
+from robur_control.stub_plant import StubPlantNode
+from robur_control.waveforms import Periodic, PhaseClock, SinusoidShape
+from robur_control.window import NS, sample
+
+SIM = Parameter('use_sim_time', value=True)
+START = ((math.pi, 0.6), (math.pi, 0.2))
+
+
+def params(**values):
+    return [SIM] + [Parameter(k, value=v) for k, v in values.items()]
+
+
+class Recorder:
+    """Collects messages of one topic on a helper node."""
+
+    def __init__(self, node, msg_type, topic):
+        self.messages = []
+        node.create_subscription(msg_type, topic, self.messages.append, 100)
+
+
+def controller_state(diagnostics):
+    for msg in reversed(diagnostics.messages):
+        for status in msg.status:
+            if status.name == 'controller':
+                return {kv.key: kv.value for kv in status.values}
+    return {}
+
+
+@pytest.fixture
+def probe(node_factory):
+    return node_factory('probe')
+
+
+def add(executor, *nodes):
+    for node in nodes:
+        executor.add_node(node)
+    return nodes
+
+
+def test_window_contents(events_executor, ros_context, probe):
+    gen = TrajectoryGeneratorNode(context=ros_context, parameter_overrides=params(
+        frequency=4.0, dihedral_amplitude_deg=20.0, window_duration=0.3, sample_period=0.002))
+    windows = Recorder(probe, JointTrajectory, '/wing/trajectory')
+    add(events_executor, gen, probe)
+    try:
+        assert spin_until(events_executor, lambda: len(windows.messages) >= 1, timeout=15.0)
+        msg = windows.messages[-1]
+        assert list(msg.joint_names) == ['dihedral', 'shoulder_incidence']
+        window, code, reason = window_from_msg(msg)
+        assert code is None, reason
+        assert window.start_ns % 1_000_000 == 0  # on the control grid
+        assert window.times[-1] >= 0.25  # at least one beat at 4 Hz
+        assert np.allclose(np.diff(window.times), 0.002, atol=1e-9)
+        assert window.beat_frequency(0) == pytest.approx(4.0, rel=1e-3)
+        assert window.max_abs()[0] == pytest.approx(math.radians(20.0), rel=1e-3)
+        expected = gen.waveform.evaluate(window.start + window.times)
+        for got, want in zip((window.positions, window.velocities, window.accelerations),
+                             expected):
+            assert np.abs(got - want).max() < 1e-9
+        # Velocities are the derivative of the positions.
+        centre = np.gradient(window.positions[0], window.times)[1:-1]
+        assert np.abs(centre - window.velocities[0][1:-1]).max() < 0.02 * np.abs(centre).max()
+    finally:
+        gen.destroy_node()
+
+
+def call(executor, client, request):
+    assert client.wait_for_service(timeout_sec=10.0)
+    future = client.call_async(request)
+    assert spin_until(executor, future.done, timeout=10.0)
+    return future.result()
+
+
+def test_regime_service_and_refusals(events_executor, ros_context, probe):
+    gen = TrajectoryGeneratorNode(context=ros_context, parameter_overrides=params())
+    add(events_executor, gen, probe)
+    client = probe.create_client(SetFlightRegime, '/trajectory_generator/set_flight_regime')
+    try:
+        ok = call(events_executor, client, SetFlightRegime.Request(speed=11.0))
+        assert ok.success, ok.message
+        assert (ok.speed_min, ok.speed_max, ok.frequency) == (10.0, 12.0, 4.0)
+        assert ok.dihedral_amplitude == pytest.approx(math.radians(35.0 / 2))
+        assert gen.get_parameter('flight_speed').value == 11.0
+        for speed, why in ((9.0, 'between'), (25.0, 'outside'), (3.0, 'outside')):
+            refused = call(events_executor, client, SetFlightRegime.Request(speed=speed))
+            assert not refused.success and why in refused.message
+        assert gen.get_parameter('flight_speed').value == 11.0  # nothing changed
+        gen.set_parameters([Parameter('flight_speed', value=0.0)])
+        beyond = gen.set_parameters([Parameter('dihedral_amplitude_deg', value=60.0)])[0]
+        assert not beyond.successful and 'beyond the reach' in beyond.reason
+        fast = gen.set_parameters([Parameter('frequency', value=15.0)])[0]
+        assert not fast.successful and 'max_motor_speed' in fast.reason
+        assert gen.get_parameter('dihedral_amplitude_deg').value == 20.0  # not clipped
+        assert gen.get_parameter('frequency').value == 4.0
+        good = gen.set_parameters([Parameter('dihedral_amplitude_deg', value=25.0)])[0]
+        assert good.successful
+    finally:
+        gen.destroy_node()
+
+
+def lockstep_system(ros_context, **controller_params):
+    plant = StubPlantNode(start=START, context=ros_context)
+    controller = ControllerNode(context=ros_context, parameter_overrides=params(
+        **controller_params))
+    return plant, controller
+
+
+def test_start_from_measured_configuration_and_track(events_executor, ros_context, probe):
+    plant, controller = lockstep_system(ros_context)
+    gen = TrajectoryGeneratorNode(context=ros_context, parameter_overrides=params(
+        dihedral_amplitude_deg=20.0, shoulder_incidence_amplitude_deg=5.0))
+    commands = Recorder(probe, JointState, '/motor_commands')
+    diagnostics = Recorder(probe, DiagnosticArray, '/diagnostics')
+    initial = list(plant.u)
+    add(events_executor, plant, controller, gen, probe)
+    try:
+        assert spin_until(events_executor, lambda: plant.commands >= 1500, timeout=25.0)
+        first = commands.messages[0]
+        assert stamp_ns(first.header.stamp) == 1_000_000_000  # the plant's first sample
+        assert np.abs(np.array(first.position) - initial).max() < 1e-9  # no jump
+        positions = np.array([m.position for m in commands.messages])
+        step = np.abs(np.diff(positions, axis=0)).max()
+        assert step <= controller.p['max_motor_speed'] * 1e-3 + 1e-9
+        stamps = np.array([stamp_ns(m.header.stamp) for m in commands.messages])
+        assert np.all(np.diff(stamps) >= 0) and np.all(stamps % 1_000_000 == 0)
+        assert controller_state(diagnostics)['state'] == 'tracking'
+        last = controller.tracker.last
+        error = [c.theta - (d + v * 1e-3) for c, d, v in
+                 zip(last.commands, last.theta_desired, last.theta_dot_desired)]
+        assert max(abs(e) for e in error) < math.radians(0.1)
+    finally:
+        for node in (plant, controller, gen):
+            node.destroy_node()
+
+
+def one_window_msg(start_ns, seconds=0.3, amplitude=0.3):
+    wave = Periodic(SinusoidShape((amplitude, 0.05)), PhaseClock(4.0, start_ns / NS))
+    return window_to_msg(sample(wave, start_ns, 1_000_000, int(seconds * 1000) + 1))
+
+
+def test_stale_trajectory_brings_the_wings_to_rest(events_executor, ros_context, probe):
+    plant, controller = lockstep_system(ros_context, trajectory_timeout=0.1, rest_time=0.3,
+                                        start_blend_time=0.05)
+    publisher = probe.create_publisher(JointTrajectory, '/wing/trajectory', 10)
+    add(events_executor, plant, controller, probe)
+    try:
+        assert spin_until(events_executor, lambda: controller.measurement is not None, 15.0)
+        publisher.publish(one_window_msg(plant.t_ns, seconds=0.5))
+        assert spin_until(events_executor, lambda: controller.tracker.state == 'tracking', 10.0)
+        assert spin_until(events_executor, lambda: controller.tracker.state == 'resting', 10.0)
+        rest_from = plant.t_ns
+        assert spin_until(events_executor, lambda: plant.t_ns > rest_from + 600_000_000, 20.0)
+        dihedral, incidence = plant.wing_angles()
+        assert abs(dihedral) < math.radians(0.05) and abs(incidence) < math.radians(0.05)
+        last = controller.tracker.last
+        assert last.mode == 'rest'
+        assert max(abs(c.alpha_dot) + abs(c.phi_dot) for c in last.commands) < 1e-3
+    finally:
+        plant.destroy_node()
+        controller.destroy_node()
+
+
+def bad_windows(start_ns):
+    def edit(change):
+        msg = one_window_msg(start_ns)
+        change(msg)
+        return msg
+
+    def set_nan(m):
+        m.points[5].positions[0] = math.nan
+
+    def reorder(m):
+        m.points[3].time_from_start, m.points[4].time_from_start = (
+            m.points[4].time_from_start, m.points[3].time_from_start)
+
+    return {
+        'non_finite': edit(set_nan),
+        'joint_names': edit(lambda m: setattr(m, 'joint_names', ['dihedral', 'wrist'])),
+        'empty': edit(lambda m: setattr(m, 'points', [])),
+        'non_monotonic': edit(reorder),
+        'lengths': edit(lambda m: setattr(m.points[2], 'velocities', [0.0])),
+        'unreachable': one_window_msg(start_ns, amplitude=math.radians(60.0)),
+    }
+
+
+def test_bad_trajectories_are_rejected_and_counted(events_executor, ros_context, probe):
+    plant, controller = lockstep_system(ros_context, trajectory_timeout=5.0)
+    publisher = probe.create_publisher(JointTrajectory, '/wing/trajectory', 10)
+    diagnostics = Recorder(probe, DiagnosticArray, '/diagnostics')
+    add(events_executor, plant, controller, probe)
+    try:
+        assert spin_until(events_executor, lambda: controller.measurement is not None, 15.0)
+        publisher.publish(one_window_msg(plant.t_ns, seconds=3.0))
+        assert spin_until(events_executor, lambda: controller.tracker.state == 'tracking', 10.0)
+        valid = controller.tracker.window
+        for code, msg in bad_windows(plant.t_ns).items():
+            before = controller.counters[f'rejected_{code}']
+            publisher.publish(msg)
+            assert spin_until(events_executor,
+                              lambda: controller.counters[f'rejected_{code}'] == before + 1, 10.0)
+            assert controller.tracker.window is valid  # the last valid one stays in force
+        assert controller.tracker.state == 'tracking'
+        controller.publish_diagnostics()
+        assert spin_until(events_executor,
+                          lambda: controller_state(diagnostics).get('rejected_empty') == '1', 10.0)
+        values = controller_state(diagnostics)
+        for code in bad_windows(0):
+            assert values[f'rejected_{code}'] == '1'
+        assert all(math.isfinite(c.alpha_dot) for c in controller.tracker.last.commands)
+    finally:
+        plant.destroy_node()
+        controller.destroy_node()
+
+
+@pytest.mark.parametrize('node_class, name, value', [
+    (ControllerNode, 'mode', 'literal'),
+    (ControllerNode, 'k_theta', 5000.0),
+    (ControllerNode, 'geometry.b', 0.04),
+    (TrajectoryGeneratorNode, 'dihedral_amplitude_deg', 60.0),
+    (TrajectoryGeneratorNode, 'sample_period', 0.0015),
+    (TrajectoryGeneratorNode, 'manoeuvre_file', '/nonexistent.csv'),
+])
+def test_invalid_startup_parameters_name_the_parameter(ros_context, node_class, name, value):
+    overrides = [Parameter(name, value=value)]
+    if name == 'manoeuvre_file':
+        overrides.append(Parameter('waveform', value='manoeuvre'))
+    with pytest.raises(StartupError, match=name):
+        node_class(context=ros_context, parameter_overrides=overrides)
+
+
+def test_main_exits_2_with_one_line():
+    code = ('import sys; from robur_control.controller_node import main; '
+            'sys.exit(main(["controller", "--ros-args", "-p", "k_phi:=-3.0"]))')
+    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                            timeout=60, env=dict(os.environ))
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'k_phi' in lines[0]
+
+
+@pytest.mark.parametrize('node_class, name', [(ControllerNode, 'controller'),
+                                              (TrajectoryGeneratorNode, 'trajectory_generator')])
+def test_default_parameter_files_are_accepted(ros_context, node_class, name):
+    config = os.path.join(os.path.dirname(__file__), '..', '..', 'src', 'robur_bringup', 'config',
+                          f'{name}.yaml')
+    node = node_class(context=ros_context, cli_args=['--ros-args', '--params-file', config])
+    try:
+        assert node.get_parameter('use_sim_time').value is True
+        assert node.get_parameter('control_period').value == 0.001
+    finally:
+        node.destroy_node()

@@ -1,0 +1,30 @@
+# robur_control controller (DESIGN.md §2, §4). SI units and radians except *_deg.
+# The geometry, gear, motor speed, max_phi_deg and control_period entries must
+# agree with trajectory_generator.yaml (and hw_sim.yaml).
+controller:
+  ros__parameters:
+    use_sim_time: true
+    mode: redundant             # redundant (damped least squares over [Jα, Jϕ]) | paper (eq 11-12)
+    measurement: wing_encoders  # wing_encoders | motor_angles (from_motor_angles)
+    control_period: 0.001       # s (1 kHz)
+    geometry.a: 0.030           # m
+    geometry.b: 0.018           # m
+    geometry.L: 0.050           # m
+    incidence_gear_mode: direct           # incidence gears: direct | differential
+    incidence_gear_ratio: 1.0
+    max_motor_speed: 80.0       # rad/s at the joint
+    max_motor_accel: 5000.0     # rad/s² at the joint
+    max_phi_deg: 74.0
+    k_theta: 200.0              # 1/s, K1 of eq (11)
+    k_phi: 20.0                 # 1/s, K2 of eq (12)
+    phi_weight: 3.0
+    damping: 0.001
+    singular_threshold: 0.02    # paper mode: |Jα| floor
+    max_error_deg: 5.0
+    trajectory_timeout: 0.2     # s without a valid trajectory before resting
+    rest_dihedral_deg: 0.0
+    rest_shoulder_incidence_deg: 0.0
+    rest_time: 0.5              # s
+    start_blend_time: 0.5       # s
+    lockstep_timeout: 0.5       # wall s a tick waits for its joint state
+    state_publish_divider: 1
