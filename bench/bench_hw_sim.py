@@ -1,0 +1,232 @@
+"""Throughput of robur_hw_sim: the plant alone, and the lockstep node round trip.
+
+Run by ``make bench``; about 30 s. Figures, each beside a baseline measured in the
+same run (a shared 2-core machine makes absolute numbers soft):
+
+- plant alone at 10 kHz physics (10 substeps per 1 kHz tick, drives armed, crank
+  setpoints precomputed): simulated seconds per wall second (target ≥ 20×), beside
+  one bare ``theta_derivatives`` evaluation per physics step (the floor of any
+  exact mechanism model in CPython); then a profile of where the step's time goes;
+- lockstep: ``HwSimNode`` with a stub controller answering each /joint_states with
+  the command stamped for that tick, both on one EventsExecutor in one process:
+  ticks per wall second and real-time factor, beside a bare rclpy JointState
+  ping-pong between two nodes on the same kind of executor;
+- the closed loop with robur_control's generator and controller, when importable
+  (target RTF ≥ 5×).
+"""
+import cProfile
+import io
+import math
+import pstats
+import time
+
+import rclpy
+from benchlib import machine, report
+from rclpy.experimental import EventsExecutor
+from robur_kinematics import DEFAULT_GEOMETRY as G
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
+
+from robur_hw_sim.faults import Supervisor
+from robur_hw_sim.linkage import theta_derivatives
+from robur_hw_sim.node import MOTORS, HwSimNode
+from robur_hw_sim.plant import Plant, PlantParams
+from robur_hw_sim.scenario import CrankCommand
+
+PLANT_SECONDS = 2.0
+LOCKSTEP_WALL = 4.0
+PINGPONG_WALL = 2.0
+PHI_F = float(G.phase_for_amplitude(math.radians(17.5)))
+PHI_R = float(G.phase_for_amplitude(math.radians(3.75)))
+
+
+def plant_run(seconds, profile=None):
+    plant = Plant(PlantParams(), phi=(PHI_F, PHI_R))
+    sup = Supervisor(plant)
+    sup.arm(True, 0.0)
+    command = CrankCommand(G, 4.0, PHI_F, PHI_R)
+    ticks = int(seconds * 1000)
+    table = [command.setpoints(k * 1e-3) for k in range(ticks)]
+    start = time.perf_counter()
+    if profile:
+        profile.enable()
+    for k in range(ticks):
+        t = plant.t
+        sup.command(table[k], t)
+        sup.check(t)
+        plant.advance(10)
+    if profile:
+        profile.disable()
+    return seconds / (time.perf_counter() - start)
+
+
+def kinematics_floor(seconds):
+    steps = int(seconds * 10000)
+    start = time.perf_counter()
+    alpha = 1.0
+    for _ in range(steps):
+        theta_derivatives(0.03, 0.018, 0.05, alpha, 0.5)
+        alpha += 1e-3
+    return seconds / (time.perf_counter() - start)
+
+
+def profile_table():
+    prof = cProfile.Profile()
+    plant_run(0.3, prof)
+    stats = pstats.Stats(prof, stream=io.StringIO())
+    total = sum(v[2] for v in stats.stats.values())
+    rows = sorted(stats.stats.items(), key=lambda kv: -kv[1][2])[:7]
+    return [(f'{func[2]} ({func[0].rsplit("/", 1)[-1]})', f'{100 * v[2] / total:.0f}%')
+            for func, v in rows]
+
+
+class Stub:
+    def __init__(self, node):
+        self.command = CrankCommand(G, 4.0, 0.0, 0.0, ramp=0.2)
+        self.pub = node.create_publisher(JointState, '/motor_commands', 10)
+        node.create_subscription(JointState, '/joint_states', self.on_state, 10)
+        self.arm = node.create_client(SetBool, '/hw_sim/arm')
+        self.enabled = False
+
+    def on_state(self, msg):
+        if not self.enabled:
+            return
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        cmd = JointState(name=list(MOTORS))
+        cmd.header.stamp = msg.header.stamp
+        sp = self.command.setpoints(t)
+        cmd.position = [s[0] for s in sp]
+        cmd.velocity = [s[1] for s in sp]
+        self.pub.publish(cmd)
+
+
+def spin_until(executor, done, timeout):
+    deadline = time.monotonic() + timeout
+    while not done() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.01)
+    return done()
+
+
+def lockstep_rate():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = EventsExecutor(context=context)
+    sim = HwSimNode(context=context)
+    stub_node = rclpy.create_node('bench_stub', context=context)
+    stub = Stub(stub_node)
+    executor.add_node(sim)
+    executor.add_node(stub_node)
+    stub.arm.wait_for_service(timeout_sec=5.0)
+    future = stub.arm.call_async(SetBool.Request(data=True))
+    spin_until(executor, future.done, 5.0)
+    stub.enabled = True
+    stub.on_state(JointState())
+    spin_until(executor, lambda: sim.tick >= 100, 10.0)
+    t0, k0 = time.perf_counter(), sim.tick
+    spin_until(executor, lambda: False, LOCKSTEP_WALL)
+    rate = (sim.tick - k0) / (time.perf_counter() - t0)
+    timeouts = sim.counters['lockstep_timeouts']
+    executor.shutdown(timeout_sec=1.0)
+    sim.destroy_node()
+    stub_node.destroy_node()
+    context.try_shutdown()
+    return rate, timeouts
+
+
+def pingpong_rate():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = EventsExecutor(context=context)
+    a = rclpy.create_node('ping', context=context)
+    b = rclpy.create_node('pong', context=context)
+    count = [0]
+    pub_a = a.create_publisher(JointState, '/bench_ping', 10)
+    pub_b = b.create_publisher(JointState, '/bench_pong', 10)
+    msg = JointState(name=list(MOTORS), position=[0.0] * 4, velocity=[0.0] * 4)
+    b.create_subscription(JointState, '/bench_ping', pub_b.publish, 10)
+
+    def back(m):
+        count[0] += 1
+        pub_a.publish(m)
+    a.create_subscription(JointState, '/bench_pong', back, 10)
+    executor.add_node(a)
+    executor.add_node(b)
+    spin_until(executor, lambda: pub_a.get_subscription_count() and
+               pub_b.get_subscription_count(), 5.0)
+    pub_a.publish(msg)
+    spin_until(executor, lambda: count[0] > 100, 5.0)
+    t0, c0 = time.perf_counter(), count[0]
+    spin_until(executor, lambda: False, PINGPONG_WALL)
+    rate = (count[0] - c0) / (time.perf_counter() - t0)
+    executor.shutdown(timeout_sec=1.0)
+    a.destroy_node()
+    b.destroy_node()
+    context.try_shutdown()
+    return rate
+
+
+def closed_loop_rtf():
+    """Generator + controller + hw_sim in lockstep on one EventsExecutor: sim s per wall s."""
+    try:
+        from robur_control.controller_node import ControllerNode
+        from robur_control.generator_node import TrajectoryGeneratorNode
+        from rclpy.parameter import Parameter
+    except ImportError as exc:
+        return None, f'unavailable ({exc})'
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = EventsExecutor(context=context)
+    sim_param = [Parameter('use_sim_time', value=True)]
+    try:
+        nodes = [HwSimNode(context=context),
+                 TrajectoryGeneratorNode(context=context, parameter_overrides=sim_param),
+                 ControllerNode(context=context, parameter_overrides=sim_param)]
+    except Exception as exc:   # another package's start-up: report, do not crash the bench
+        context.try_shutdown()
+        return None, f'unavailable ({type(exc).__name__}: {exc})'
+    sim = nodes[0]
+    for n in nodes:
+        executor.add_node(n)
+    spin_until(executor, lambda: sim.tick >= 200, 10.0)
+    sim.supervisor.arm(True, sim.plant.t)
+    t0, k0 = time.perf_counter(), sim.tick
+    spin_until(executor, lambda: False, LOCKSTEP_WALL)
+    ticks = sim.tick - k0
+    wall = time.perf_counter() - t0
+    note = f'{ticks} ticks, {sim.counters["lockstep_timeouts"]} timeouts, ' \
+           f'armed={sim.supervisor.armed}'
+    executor.shutdown(timeout_sec=1.0)
+    for n in nodes:
+        n.destroy_node()
+    context.try_shutdown()
+    return ticks * 1e-3 / wall if ticks else None, note
+
+
+def main():
+    print(f'bench_hw_sim on {machine()}')
+    plant = max(plant_run(PLANT_SECONDS) for _ in range(2))
+    floor = kinematics_floor(PLANT_SECONDS)
+    lock, timeouts = lockstep_rate()
+    ping = pingpong_rate()
+    loop, note = closed_loop_rtf()
+    per_step = 1e6 / (plant * 10000)
+    rows = [
+        ('plant alone, 10 kHz physics: sim s / wall s', f'{plant:.1f}x',
+         'θ,J,H evaluation only, 1 per step', f'{floor:.1f}x', f'{plant / floor:.2f}', '>= 20x'),
+        ('plant: wall µs per physics step', f'{per_step:.1f}', '', '', '', ''),
+        ('lockstep hw_sim + stub controller: ticks/s', f'{lock:.0f}',
+         'bare ping-pong round trips/s', f'{ping:.0f}', f'{lock / ping:.2f}', ''),
+        ('lockstep real-time factor (1 kHz ticks)', f'{lock / 1000:.2f}x', 'plant alone',
+         f'{plant:.1f}x', f'{lock / 1000 / plant:.2f}', ''),
+        ('lockstep timeouts during the run', str(timeouts), '', '', '', '0'),
+        ('closed loop generator+controller+hw_sim RTF',
+         f'{loop:.2f}x' if loop else 'n/a', note, '', '', '>= 5x'),
+    ]
+    report('hw_sim', rows)
+    print('\nwhere the plant time goes (cProfile, share of total time, 0.3 s sim):')
+    for name, share in profile_table():
+        print(f'  {share:>5}  {name}')
+
+
+if __name__ == '__main__':
+    main()
