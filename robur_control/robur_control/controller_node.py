@@ -89,6 +89,8 @@ class ControllerNode(Node):
         self.reported_state = None
         self.command_pub = self.create_publisher(JointState, '/motor_commands', 10)
         self.state_pub = self.create_publisher(WingState, '/wing/state', 10)
+        self.state_msg = WingState(front=MechanismState(name='front'),
+                                   rear=MechanismState(name='rear'))
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(JointState, '/joint_states', self._on_joint_states, 10)
         self.create_subscription(JointTrajectory, '/wing/trajectory', self._on_trajectory, 10)
@@ -210,23 +212,27 @@ class ControllerNode(Node):
             self.publish_diagnostics()
 
     def _wing_state(self, tick_ns, result):
-        msg = WingState(mode=result.mode)
+        """The /wing/state message, one object reused (field setters cost less than __init__)."""
+        msg = self.state_msg
+        msg.mode = result.mode
         msg.header.stamp = stamp(tick_ns)
         g = self.tracker.g
-        for i, (name, c) in enumerate(zip(('front', 'rear'), result.commands)):
+        for i, (state, c) in enumerate(zip((msg.front, msg.rear), result.commands)):
             lam = g.L - 2.0 * g.a * math.sin(c.theta)  # eq (4) inverted
-            state = MechanismState(
-                name=name, alpha=c.alpha, alpha_dot=c.alpha_dot, phi=c.phi, phi_dot=c.phi_dot,
-                phi_desired=float(result.phi_desired[i]), theta=c.theta,
-                theta_measured=float(result.theta_measured[i]),
-                theta_desired=float(result.theta_desired[i]),
-                theta_dot_desired=float(result.theta_dot_desired[i]), lambda_distance=lam,
-                j_alpha=c.j_alpha, j_phi=c.j_phi,
-                root_margin=g.L - 2.0 * g.b * abs(math.cos(c.alpha) * math.sin(c.phi)),
-                reach_margin=2.0 * g.a - abs(g.L - lam), monotonic_margin=1.0 + c.j_phi,
-                singular=bool(c.singular), speed_saturated=bool(c.speed_saturated),
-                accel_saturated=bool(c.accel_saturated))
-            setattr(msg, name, state)
+            state.alpha, state.alpha_dot, state.phi, state.phi_dot = (
+                c.alpha, c.alpha_dot, c.phi, c.phi_dot)
+            state.phi_desired = float(result.phi_desired[i])
+            state.theta = c.theta
+            state.theta_measured = float(result.theta_measured[i])
+            state.theta_desired = float(result.theta_desired[i])
+            state.theta_dot_desired = float(result.theta_dot_desired[i])
+            state.lambda_distance, state.j_alpha, state.j_phi = lam, c.j_alpha, c.j_phi
+            state.root_margin = g.L - 2.0 * g.b * abs(math.cos(c.alpha) * math.sin(c.phi))
+            state.reach_margin = 2.0 * g.a - abs(g.L - lam)
+            state.monotonic_margin = 1.0 + c.j_phi
+            state.singular = bool(c.singular)
+            state.speed_saturated = bool(c.speed_saturated)
+            state.accel_saturated = bool(c.accel_saturated)
         return msg
 
     def publish_diagnostics(self):

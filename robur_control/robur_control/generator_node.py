@@ -71,7 +71,8 @@ _NAMES = {
     'manoeuvre': 'manoeuvre_file',
 }
 _STARTUP = [
-    ('sample_period', 0.001, 'window sample spacing (s), a multiple of control_period',
+    ('sample_period', 0.005, 'window sample spacing (s), a multiple of control_period; the '
+     'controller interpolates between samples (cubic Hermite on the given velocities)',
      (1e-5, 1.0), True),
     ('window_duration', 0.5, 'window length (s), at least one beat', (0.01, 10.0), True),
     ('refresh_rate', 20.0, 'window publication rate (Hz, node clock)', (0.1, 1000.0), True),

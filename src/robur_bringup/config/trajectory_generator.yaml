@@ -5,7 +5,7 @@ trajectory_generator:
   ros__parameters:
     use_sim_time: true
     control_period: 0.001       # s: the window grid (same as the controller's)
-    sample_period: 0.001        # s, a multiple of control_period
+    sample_period: 0.005        # s, a multiple of control_period (Hermite in between)
     window_duration: 0.5        # s, at least one beat
     refresh_rate: 20.0          # Hz (node clock)
     geometry.a: 0.030

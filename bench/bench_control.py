@@ -1,0 +1,182 @@
+"""robur_control benchmark: control-law cost per tick and the controller node's tick rate.
+
+Prints, all measured in this run:
+- the law's cost per tick for both mechanisms (two ``MechanismLaw.step``), and the
+  whole controller core (``Tracker.tick``: window sampling, measurement, both laws),
+  beside the bare scalar kinematics ``theta_jacobian_scalar`` they call;
+- the largest tick rate the controller node sustains on EventsExecutor, driven in
+  lockstep by the stub plant (a perfect plant answering each command at once), with
+  and without the trajectory generator in the loop, beside a bare rclpy ping-pong
+  (JointState there and back between two nodes on one EventsExecutor), the ceiling
+  of any lockstep loop in this process.
+Targets: law ≤ 50 µs per tick; node ≥ 3 kHz (3× headroom over 1 kHz).
+"""
+import math
+import os
+import time
+
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
+
+import rclpy  # noqa: E402
+from rclpy.experimental import EventsExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory  # noqa: E402
+
+from robur_kinematics import DEFAULT_GEOMETRY  # noqa: E402
+from robur_control.controller_node import ControllerNode  # noqa: E402
+from robur_control.generator_node import TrajectoryGeneratorNode  # noqa: E402
+from robur_control.law import LawConfig, MechanismLaw  # noqa: E402
+from robur_control.messages import window_to_msg  # noqa: E402
+from robur_control.stub_plant import StubPlantNode  # noqa: E402
+from robur_control.tracker import Measurement, Tracker, TrackerConfig  # noqa: E402
+from robur_control.waveforms import Periodic, PhaseClock, SinusoidShape  # noqa: E402
+from robur_control.window import sample  # noqa: E402
+
+RUN = 3.0      # wall seconds per node measurement
+TICKS = 20000  # law evaluations per cost measurement
+WAVE = Periodic(SinusoidShape((math.radians(25.0), math.radians(7.0)), lag=(0.0, 0.5 * math.pi)),
+                PhaseClock(4.0))
+
+
+def per_call_us(fn, n):
+    start = time.perf_counter()
+    fn(n)
+    return (time.perf_counter() - start) / n * 1e6
+
+
+def law_costs():
+    g = DEFAULT_GEOMETRY
+    laws = [MechanismLaw(g, LawConfig(mode=m), math.pi, 0.6) for m in ('redundant', 'paper')]
+    theta = WAVE.evaluate([k * 1e-3 for k in range(TICKS + 1)])[0][0].tolist()
+
+    def steps(law):
+        def run(n):
+            m = (0.0, 0.6)
+            for k in range(n):
+                c = law.step(theta[k], theta[k + 1], 0.6, 4.0, *m)
+                law.step(theta[k], theta[k + 1], 0.6, 4.0, *m)  # the second mechanism
+                m = (c.theta, c.phi)
+        return run
+
+    def kinematics(n):
+        for k in range(n):
+            g.theta_jacobian_scalar(k * 1e-3, 0.6)
+
+    tracker = Tracker(g, LawConfig(), TrackerConfig(start_blend=0.01, timeout=1e9))
+    tracker.accept_window(sample(WAVE, 0, 5_000_000, 6001), 0.0)
+    u = [float(x) for a, p in ((math.pi, 0.6), (math.pi, 0.2)) for x in g.motor_angles(a, p)]
+    measurement = Measurement(u, 0.0, 0.0)
+
+    def ticks(n):
+        for k in range(n):
+            tracker.tick(k * 1_000_000, measurement)
+
+    ticks(100)  # past the start blend
+    return {'law redundant (2 mechanisms)': per_call_us(steps(laws[0]), TICKS),
+            'law paper (2 mechanisms)': per_call_us(steps(laws[1]), TICKS),
+            'Tracker.tick (whole core)': per_call_us(ticks, TICKS),
+            'theta_jacobian_scalar (baseline)': per_call_us(kinematics, TICKS)}
+
+
+def spin_for(executor, seconds):
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.01)
+
+
+def ping_pong_rate():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    a = rclpy.create_node('bench_ping', context=context)
+    b = rclpy.create_node('bench_pong', context=context)
+    count = [0]
+    ping = a.create_publisher(JointState, 'bench_ping', 10)
+    pong = b.create_publisher(JointState, 'bench_pong', 10)
+    msg = JointState(name=['m1', 'm2', 'm3', 'm4'], position=[0.0] * 4, velocity=[0.0] * 4)
+    b.create_subscription(JointState, 'bench_ping', pong.publish, 10)
+
+    def back(m):
+        count[0] += 1
+        ping.publish(m)
+    a.create_subscription(JointState, 'bench_pong', back, 10)
+    executor = EventsExecutor(context=context)
+    executor.add_node(a)
+    executor.add_node(b)
+    while pong.get_subscription_count() == 0 or ping.get_subscription_count() == 0:
+        executor.spin_once(timeout_sec=0.05)
+    spin_for(executor, 0.5)
+    ping.publish(msg)
+    spin_for(executor, 0.5)
+    start, n0 = time.monotonic(), count[0]
+    spin_for(executor, RUN)
+    rate = (count[0] - n0) / (time.monotonic() - start)
+    executor.shutdown()
+    for node in (a, b):
+        node.destroy_node()
+    context.try_shutdown()
+    return rate
+
+
+def lockstep_rate(with_generator):
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    sim = [Parameter('use_sim_time', value=True)]
+    plant = StubPlantNode(context=context)
+    # The one window below lasts 60 s: no refresh, so no staleness within the run.
+    controller = ControllerNode(context=context, parameter_overrides=sim + [
+        Parameter('trajectory_timeout', value=100.0)])
+    nodes = [plant, controller]
+    if with_generator:
+        nodes.append(TrajectoryGeneratorNode(context=context, parameter_overrides=sim))
+    else:  # one long window, published once: the controller alone
+        feeder = rclpy.create_node('bench_feeder', context=context)
+        publisher = feeder.create_publisher(JointTrajectory, '/wing/trajectory', 10)
+        nodes.append(feeder)
+    executor = EventsExecutor(context=context)
+    for node in nodes:
+        executor.add_node(node)
+    if not with_generator:
+        while publisher.get_subscription_count() == 0:
+            executor.spin_once(timeout_sec=0.05)
+        window = sample(WAVE, plant.t_ns, 5_000_000, 12001)
+        publisher.publish(window_to_msg(window))
+    deadline = time.monotonic() + 15.0
+    while controller.tracker.state != 'tracking' and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.01)
+    spin_for(executor, 0.5)
+    start, n0 = time.monotonic(), plant.commands
+    spin_for(executor, RUN)
+    rate = (plant.commands - n0) / (time.monotonic() - start)
+    state = controller.tracker.state
+    executor.shutdown()
+    for node in nodes:
+        node.destroy_node()
+    context.try_shutdown()
+    return rate, state
+
+
+def main():
+    wall = time.monotonic()
+    costs = law_costs()
+    baseline = costs['theta_jacobian_scalar (baseline)']
+    print('robur_control bench: cost per control tick (µs), target law ≤ 50 µs')
+    print(f'{"":36s}{"µs":>10s}{"× baseline":>12s}')
+    for name, value in costs.items():
+        print(f'{name:36s}{value:10.2f}{value / baseline:12.1f}')
+    ping = ping_pong_rate()
+    alone, state_alone = lockstep_rate(with_generator=False)
+    system, state_system = lockstep_rate(with_generator=True)
+    print('\nlockstep tick rate on EventsExecutor (ticks/s), target ≥ 3000 (3× of 1 kHz)')
+    print(f'{"":42s}{"ticks/s":>10s}{"/ ping-pong":>13s}{"/ 1 kHz":>9s}')
+    print(f'{"bare rclpy ping-pong (baseline)":42s}{ping:10.0f}{1.0:13.2f}{ping / 1000:9.2f}')
+    for name, rate, state in (('controller + stub plant', alone, state_alone),
+                              ('controller + stub plant + generator', system, state_system)):
+        label = name if state == 'tracking' else f'{name} [{state}!]'
+        print(f'{label:42s}{rate:10.0f}{rate / ping:13.2f}{rate / 1000:9.2f}')
+    print(f'\n(finished in {time.monotonic() - wall:.1f} s)')
+
+
+if __name__ == '__main__':
+    main()
