@@ -122,8 +122,9 @@ class Drive:
     ``e_elec`` (∫V i dt drawn from the bus) and ``e_copper`` (∫R i² dt).
     """
 
-    __slots__ = ('p', 'h', 'inv_h', 'c', 'res', 'k_filter', 'nkt', 'nkt_inv', 'ke_n',
-                 'loss_n', 'visc_n2', 'sign_width', 'one_minus_eta', 'bus',
+    __slots__ = ('p', 'h', 'inv_h', 'c', 'res', 'inv_res', 'k_filter', 'nkt', 'nkt_inv', 'ke_n',
+                 'loss_n', 'visc_n2', 'sign_width', 'one_minus_eta', 'bus', 'kp', 'kv', 'ki_h',
+                 'limit', 'hold', 'r', 'decay', 'area', 'area2', 'deadbeat', 'inv_r', 'h_over_l',
                  'mode', 'u_cmd', 'w_cmd', 't_cmd', 'tau_cmd', 'u_hold',
                  'i', 'integ', 'w_est', 'enc', 'voltage', 'tau_em', 'loss', 'limited',
                  'e_elec', 'e_copper', 'noise', 'dropout', 'rng', 'missed')
@@ -131,14 +132,20 @@ class Drive:
     def __init__(self, params, h, u0=0.0, rng=None):
         p = params.validate()
         self.p, self.h, self.inv_h = p, h, 1.0 / h
-        self.c = step_constants(p, h)
+        c = self.c = step_constants(p, h)
+        # The hot path reads plain slots, not the dataclasses.
+        self.decay, self.area, self.area2 = c.decay, c.area, c.area2
+        self.deadbeat, self.inv_r, self.h_over_l = c.deadbeat, c.inv_r, h / p.inductance
         self.res = p.encoder_resolution
+        self.inv_res = 1.0 / self.res
         self.k_filter = speed_filter_gain(p, h)
         n = p.gear_ratio
         self.nkt, self.nkt_inv, self.ke_n = n * p.kt, 1.0 / (n * p.kt), p.kt * n
         self.loss_n, self.visc_n2 = n * p.coulomb, n * n * p.viscous
         self.sign_width = p.coulomb_speed / n       # output-side speed of the smooth sign
         self.one_minus_eta = 1.0 - p.gear_efficiency
+        self.kp, self.kv, self.ki_h = p.kp, p.kv, p.ki * h
+        self.limit, self.hold, self.r = p.current_limit, p.hold_current, p.resistance
         self.bus = p.supply_voltage
         self.mode = HOLD
         self.u_cmd, self.w_cmd, self.t_cmd, self.tau_cmd = u0, 0.0, 0.0, 0.0
@@ -169,63 +176,61 @@ class Drive:
         step), ``loss`` (gear and bearing friction magnitude-signed against u̇) and the
         energy accumulators.
         """
-        if self.noise > 0.0 or self.dropout > 0.0:
+        if self.noise or self.dropout:
             enc = self.read_encoder(u)
             enc = self.enc if enc is None else enc
         else:
-            enc = math.floor(u / self.res + 0.5) * self.res
+            enc = math.floor(u * self.inv_res + 0.5) * self.res
         w_est = self.w_est + self.k_filter * ((enc - self.enc) * self.inv_h - self.w_est)
         self.enc, self.w_est = enc, w_est
         mode = self.mode
+        sign = u_dot / (abs(u_dot) + self.sign_width)      # smooth sign of the motion
         if mode == OFF:
             self.i = self.voltage = self.tau_em = 0.0
             self.limited = False
-            loss = (self.loss_n * u_dot / (abs(u_dot) + self.sign_width)
-                    + self.visc_n2 * u_dot)
+            loss = self.loss_n * sign + self.visc_n2 * u_dot
             self.loss = loss
             return -loss
-        p = self.p
         if mode == ACTIVE:
             w_ff = self.w_cmd
             error = self.u_cmd + w_ff * (t - self.t_cmd) - enc
-            limit, tau_ff = p.current_limit, self.tau_cmd
+            limit, tau_ff = self.limit, self.tau_cmd
         else:
-            w_ff, error, limit, tau_ff = 0.0, self.u_hold - enc, p.hold_current, 0.0
-        e = w_ff + p.kp * error - w_est
-        i_ref = (p.kv * e + self.integ + tau_ff) * self.nkt_inv
+            w_ff, error, limit, tau_ff = 0.0, self.u_hold - enc, self.hold, 0.0
+        e = w_ff + self.kp * error - w_est
+        i_ref = (self.kv * e + self.integ + tau_ff) * self.nkt_inv
         if i_ref > limit:
             i_ref, self.limited = limit, True
         elif i_ref < -limit:
             i_ref, self.limited = -limit, True
         else:
             self.limited = False
-            self.integ += p.ki * e * self.h
-        c = self.c
+            self.integ += self.ki_h * e
         i0 = self.i
-        v = self.ke_n * w_est + c.deadbeat * (i_ref - c.decay * i0)
+        ke_n = self.ke_n
+        v = ke_n * w_est + self.deadbeat * (i_ref - self.decay * i0)
         bus = self.bus
         if v > bus:
             v = bus
         elif v < -bus:
             v = -bus
-        emf = self.ke_n * u_dot
         h = self.h
-        if c.inv_r == 0.0:
-            i1 = i0 + h * (v - emf) / p.inductance
+        if self.inv_r == 0.0:
+            i1 = i0 + (v - ke_n * u_dot) * self.h_over_l
             area, area2 = 0.5 * h * (i0 + i1), h * (i0 * i0 + i0 * i1 + i1 * i1) / 3.0
         else:
-            i_inf = (v - emf) * c.inv_r
+            i_inf = (v - ke_n * u_dot) * self.inv_r
             d = i0 - i_inf
-            i1 = i_inf + d * c.decay
-            area = i_inf * h + d * c.area
-            area2 = i_inf * i_inf * h + 2.0 * i_inf * d * c.area + d * d * c.area2
+            i1 = i_inf + d * self.decay
+            da = d * self.area
+            area = i_inf * h + da
+            area2 = i_inf * (i_inf * h + 2.0 * da) + d * d * self.area2
         self.i, self.voltage = i1, v
         self.e_elec += v * area
-        self.e_copper += p.resistance * area2
+        self.e_copper += self.r * area2
         tau_em = self.nkt * area * self.inv_h
         self.tau_em = tau_em
-        loss = ((self.one_minus_eta * abs(tau_em) + self.loss_n) * u_dot
-                / (abs(u_dot) + self.sign_width) + self.visc_n2 * u_dot)
+        loss = (self.one_minus_eta * abs(tau_em) + self.loss_n) * sign + self.visc_n2 * u_dot
         self.loss = loss
         return tau_em - loss
 

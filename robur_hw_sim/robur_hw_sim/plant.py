@@ -40,7 +40,6 @@ from robur_hw_sim.thermal import ThermalParams, winding_temperature
 
 HALF_PI = 0.5 * math.pi
 _BAUMGARTE = 0.2    # fraction of a stuck rotor's position drift removed per step
-_FREE = [None] * 4
 
 
 @dataclass(frozen=True)
@@ -97,7 +96,10 @@ class Plant:
         self._motor_state()
         self.drives = [Drive(d, self.h, self.u[k], self.rng) for k in range(4)]
         self.stuck = [None] * 4
-        self.fast = True                   # False: always take the reference path
+        self.any_stuck = False
+        # The inlined per-mechanism path needs W_fr = 0; False forces the reference path.
+        self.fast = self.w[1] == 0.0
+        self.aero_every = params.aero_every
         self.q_theta = [0.0, 0.0]          # held aerodynamic torques on θ_f, θ_r (N·m)
         self.aero_out = (0.0, 0.0, 0.0, 0.0)
         self.temperature = [params.thermal.ambient] * 4
@@ -109,7 +111,10 @@ class Plant:
     # -- configuration-dependent algebra ---------------------------------------------
 
     def _config(self, m, ja, jp):
-        """(A⁻¹ entries i11, i12, i22, y = A⁻¹g, d = g·y) of mechanism m's own block."""
+        """(A⁻¹ entries i11, i12, i22, y = A⁻¹g, d = g·y) of mechanism m's own block.
+
+        The uncoupled fast path keeps only the first three (y and d serve W_fr ≠ 0).
+        """
         two_jr, n2, nm1, n = self._c
         wmm = self.w[0] if m == 0 else self.w[2]
         e1, e2 = nm1 * ja, nm1 * jp + n
@@ -123,13 +128,15 @@ class Plant:
 
     def _solve(self, conf_f, conf_r, gf, gr, p0, p1, p2, p3):
         """v = M⁻¹ p for both mechanisms (block inverse + the gear's W_fr coupling)."""
-        i11, i12, i22, fy1, fy2, fd = conf_f
+        i11, i12, i22 = conf_f[:3]
         x0, x1 = i11 * p0 + i12 * p1, i12 * p0 + i22 * p1
-        i11, i12, i22, ry1, ry2, rd = conf_r
+        i11, i12, i22 = conf_r[:3]
         x2, x3 = i11 * p2 + i12 * p3, i12 * p2 + i22 * p3
         wfr = self.w[1]
         if wfr == 0.0:
             return x0, x1, x2, x3
+        fy1, fy2, fd = conf_f[3:]
+        ry1, ry2, rd = conf_r[3:]
         af = gf[0] * x0 + gf[1] * x1
         ar = gr[0] * x2 + gr[1] * x3
         tf = (af - wfr * fd * ar) / (1.0 - wfr * wfr * fd * rd)
@@ -241,22 +248,23 @@ class Plant:
         tau1 = drives[1].step(u[1], u_dot[1], t)
         tau2 = drives[2].step(u[2], u_dot[2], t)
         tau3 = drives[3].step(u[3], u_dot[3], t)
-        if self.wing is not None and self.steps % self.params.aero_every == 0:
+        if self.wing is not None and self.steps % self.aero_every == 0:
             self._update_aero()
-        theta_f, theta_r = self.kin[0][0], self.kin[1][0]
-        u_old = (u[0], u[1], u[2], u[3])
-        if self.w[1] == 0.0 and self.fast:
-            self._mechanism_step(0, tau0, tau1, self.q_theta[0])
-            self._mechanism_step(1, tau2, tau3, self.q_theta[1])
+        kin = self.kin
+        theta_f, theta_r = kin[0][0], kin[1][0]
+        u0, u1, u2, u3 = u
+        q_theta = self.q_theta
+        if self.fast:
+            self._mechanism_step(0, tau0, tau1, q_theta[0])
+            self._mechanism_step(1, tau2, tau3, q_theta[1])
         else:
             self._coupled_step((tau0, tau1, tau2, tau3))
-        if self.stuck != _FREE:
+        if self.any_stuck:
             self._brake_stuck()
-        self.e_friction += (drives[0].loss * (u[0] - u_old[0]) + drives[1].loss * (u[1] - u_old[1])
-                            + drives[2].loss * (u[2] - u_old[2])
-                            + drives[3].loss * (u[3] - u_old[3]))
-        self.e_aero -= (self.q_theta[0] * (self.kin[0][0] - theta_f)
-                        + self.q_theta[1] * (self.kin[1][0] - theta_r))
+        self.e_friction += (drives[0].loss * (u[0] - u0) + drives[1].loss * (u[1] - u1)
+                            + drives[2].loss * (u[2] - u2) + drives[3].loss * (u[3] - u3))
+        kin = self.kin                      # the reference path replaces the list
+        self.e_aero -= q_theta[0] * (kin[0][0] - theta_f) + q_theta[1] * (kin[1][0] - theta_r)
         self.steps += 1
         self.t = self.steps * self.h
 
@@ -292,8 +300,13 @@ class Plant:
         phi = q[j] + half * (v1 + (a11 * ph1 - a12 * ph0) * inv)
         kin = theta_derivatives(*self._abl, alpha, phi)
         theta, ja, jp, haa, hap, hpp = kin
-        conf = self._config(m, ja, jp)
-        i11, i12, i22 = conf[:3]
+        e1, e2 = nm1 * ja, nm1 * jp + n
+        a11 = two_jr * (n2 + e1 * e1) + wmm * ja * ja
+        a12 = two_jr * e1 * e2 + wmm * ja * jp
+        a22 = two_jr * e2 * e2 + wmm * jp * jp
+        inv = 1.0 / (a11 * a22 - a12 * a12)
+        i11, i12, i22 = a22 * inv, -a12 * inv, a11 * inv
+        conf = (i11, i12, i22)          # the uncoupled path needs only A⁻¹
         v0, v1 = i11 * ph0 + i12 * ph1, i12 * ph0 + i22 * ph1
         td = ja * v0 + jp * v1
         big = rot * (nm1 * td + n * v1) + wmm * td
@@ -383,3 +396,4 @@ class Plant:
     def set_stuck(self, k, stuck):
         """Block (or free) motor k's rotor at its present angle."""
         self.stuck[k] = self.u[k] if stuck else None
+        self.any_stuck = any(s is not None for s in self.stuck)
