@@ -14,7 +14,7 @@ the exact step integrals ∫i dt and ∫i² dt that the energy bookkeeping uses
 
 Loop (the drive's own firmware, at the physics rate): position setpoint extrapolated
 from the last command, u_sp = u_cmd + u̇_cmd·(t − t_cmd), velocity reference
-ω_ref = u̇_cmd + kp·(u_sp − u_enc), velocity PI on the filtered encoder speed
+ω_ref = u̇_cmd + kp·(u_sp − u_enc) clamped to ±max_speed, velocity PI on the filtered encoder speed
 giving a current reference clamped to the phase-current limit (``current_limited``),
 and a deadbeat current loop (FOC drives close it at 10-20 kHz, i.e. at this rate)
 whose voltage is clamped to the bus.
@@ -54,6 +54,8 @@ class DriveParams:
     kv: float = 0.5                  # N·m·s/rad at the output, velocity P gain [A]
     ki: float = 60.0                 # N·m/rad at the output, velocity I gain [A]
     speed_filter_hz: float = 1500.0  # Hz, encoder-speed low-pass cut-off [A]
+    max_speed: float = 60.0          # rad/s at the output, velocity-reference clamp [A]: above
+    #                                  the 50 rad/s no-load speed V_bus/(Ke N)
 
     def validate(self):
         """Raise ValueError naming the first non-physical field."""
@@ -63,7 +65,7 @@ class DriveParams:
                 raise ValueError(f'drive parameter {f.name} must be finite, got {value!r}')
         positive = ('inductance', 'kt', 'j_rotor', 'coulomb_speed', 'gear_ratio',
                     'supply_voltage', 'current_limit', 'hold_current', 'encoder_cpr',
-                    'speed_filter_hz')
+                    'speed_filter_hz', 'max_speed')
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise ValueError(f'drive parameter {name} must be > 0, got {getattr(self, name)}')
@@ -124,7 +126,7 @@ class Drive:
 
     __slots__ = ('p', 'h', 'inv_h', 'c', 'res', 'inv_res', 'k_filter', 'nkt', 'nkt_inv', 'ke_n',
                  'loss_n', 'visc_n2', 'sign_width', 'one_minus_eta', 'bus', 'kp', 'kv', 'ki_h',
-                 'limit', 'hold', 'r', 'decay', 'area', 'area2', 'deadbeat', 'inv_r', 'h_over_l',
+                 'limit', 'hold', 'r', 'max_speed', 'decay', 'area', 'area2', 'deadbeat', 'inv_r', 'h_over_l',
                  'mode', 'u_cmd', 'w_cmd', 't_cmd', 'tau_cmd', 'u_hold',
                  'i', 'integ', 'w_est', 'enc', 'voltage', 'tau_em', 'loss', 'limited',
                  'e_elec', 'e_copper', 'noise', 'dropout', 'rng', 'missed')
@@ -146,6 +148,7 @@ class Drive:
         self.one_minus_eta = 1.0 - p.gear_efficiency
         self.kp, self.kv, self.ki_h = p.kp, p.kv, p.ki * h
         self.limit, self.hold, self.r = p.current_limit, p.hold_current, p.resistance
+        self.max_speed = p.max_speed
         self.bus = p.supply_voltage
         self.mode = HOLD
         self.u_cmd, self.w_cmd, self.t_cmd, self.tau_cmd = u0, 0.0, 0.0, 0.0
@@ -197,7 +200,12 @@ class Drive:
             limit, tau_ff = self.limit, self.tau_cmd
         else:
             w_ff, error, limit, tau_ff = 0.0, self.u_hold - enc, self.hold, 0.0
-        e = w_ff + self.kp * error - w_est
+        w_ref = w_ff + self.kp * error
+        if w_ref > self.max_speed:
+            w_ref = self.max_speed
+        elif w_ref < -self.max_speed:
+            w_ref = -self.max_speed
+        e = w_ref - w_est
         i_ref = (self.kv * e + self.integ + tau_ff) * self.nkt_inv
         if i_ref > limit:
             i_ref, self.limited = limit, True

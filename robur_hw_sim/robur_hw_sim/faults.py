@@ -38,13 +38,14 @@ class FaultParams:
     watchdog_timeout: float = 0.05     # s of sim time without a valid command
     overcurrent_time: float = 0.5      # s at the current limit before tripping
     following_error: float = 0.3       # rad: a rotor this far behind its setpoint ...
+    stuck_speed: float = 0.5           # rad/s ... and slower than this (not just saturated) ...
     stuck_time: float = 0.1            # s ... for this long is stuck
     encoder_missed: int = 50           # consecutive missing encoder samples
     min_voltage: float = 12.0          # V, under-voltage trip (3.0 V/cell on 4S)
 
     def validate(self):
-        for name in ('watchdog_timeout', 'overcurrent_time', 'following_error', 'stuck_time',
-                     'encoder_missed', 'min_voltage'):
+        for name in ('watchdog_timeout', 'overcurrent_time', 'following_error', 'stuck_speed',
+                     'stuck_time', 'encoder_missed', 'min_voltage'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f'fault parameter {name} must be finite and > 0, got {value!r}')
@@ -188,7 +189,8 @@ class Supervisor:
             target = drive.u_cmd + drive.w_cmd * (t - drive.t_cmd)
         else:
             target = drive.u_hold
-        return abs(target - drive.enc) > self.params.following_error
+        return (abs(target - drive.enc) > self.params.following_error
+                and abs(drive.w_est) < self.params.stuck_speed)
 
     @staticmethod
     def _held(since, k, condition, t, duration):

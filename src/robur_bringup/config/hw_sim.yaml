@@ -36,6 +36,7 @@ hw_sim:
     drive.kv: 0.5
     drive.ki: 60.0
     drive.speed_filter_hz: 1500.0
+    drive.max_speed: 60.0
     aero.span: 0.8
     aero.area: 0.2
     aero.air_density: 1.225
@@ -60,6 +61,7 @@ hw_sim:
     faults.watchdog_timeout: 0.05
     faults.overcurrent_time: 0.5
     faults.following_error: 0.3
+    faults.stuck_speed: 0.5
     faults.stuck_time: 0.1
     faults.encoder_missed: 50
     faults.min_voltage: 12.0
