@@ -187,3 +187,28 @@ def test_main_exits_2_on_bad_parameters(capsys):
     assert main(['--ros-args', '-p', 'geometry.b:=0.05']) == 2
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and 'geometry' in err
+
+
+def test_wall_clock_pacing_never_runs_ahead(ros_context, events_executor):
+    import time
+    sim = HwSimNode(context=ros_context, parameter_overrides=[
+        Parameter('sim_time', value=False), Parameter('real_time_factor', value=2.0)])
+    events_executor.add_node(sim)
+    start = time.monotonic()
+    assert spin_until(events_executor, lambda: sim.tick >= 200, timeout=10.0)
+    wall = time.monotonic() - start
+    assert sim.plant.t <= 2.0 * wall + 0.01          # paced: at most rtf × wall
+    assert sim.pub_clock is None
+    assert sim.supervisor.watchdog_events == 0       # disarmed: no watchdog to fire
+
+
+def test_flight_speed_changes_at_run_time_and_config_file_loads(ros_context):
+    import os
+    path = os.path.join(os.path.dirname(__file__), '..', '..', 'src', 'robur_bringup', 'config',
+                        'hw_sim.yaml')
+    sim = HwSimNode(context=ros_context, cli_args=['--ros-args', '--params-file', path])
+    assert sim.plant.wing.params.flight_speed == 10.0
+    result = sim.set_parameters([Parameter('flight_speed', value=16.0)])[0]
+    assert result.successful and sim.plant.wing.params.flight_speed == 16.0
+    assert not sim.set_parameters([Parameter('physics_rate', value=20000.0)])[0].successful
+    sim.destroy_node()
