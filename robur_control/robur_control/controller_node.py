@@ -43,7 +43,9 @@ from robur_control.window import NS, REJECTIONS
 _SPECS = [
     ('mode', 'redundant', f'control law: one of {MODES} (DESIGN.md §2)', None, True),
     ('measurement', 'wing_encoders', f'θm, ϕm from: one of {MEASUREMENTS}', None, True),
-    ('k_theta', 200.0, 'K1 of eq (11), θ error gain (1/s)', (0.0, 1e5), True),
+    ('k_theta', 20.0, 'K1 of eq (11), gain on the measured θ error (1/s)', (0.0, 1e5), True),
+    ('k_model', 200.0, 'gain on the commanded configuration\'s θ error (1/s); 0: eq (11) as '
+     'published', (0.0, 1e5), True),
     ('k_phi', 20.0, 'K2 of eq (12), ϕ pull toward ϕd (1/s)', (0.0, 1e5), True),
     ('phi_weight', 3.0, 'redundant: cost of ϕ̇ deviations relative to α̇', (1e-6, 1e6), True),
     ('damping', 1e-3, 'redundant: damping μ of the least squares', (1e-9, 1.0), True),
@@ -114,6 +116,7 @@ class ControllerNode(Node):
         if p['incidence_gear_ratio'] == 0.0:
             raise StartupError('incidence_gear_ratio: must not be 0')
         fields = dict(mode=p['mode'], period=p['control_period'], k_theta=p['k_theta'],
+                      k_model=p['k_model'],
                       k_phi=p['k_phi'], phi_weight=p['phi_weight'], damping=p['damping'],
                       singular_threshold=p['singular_threshold'],
                       max_error=math.radians(p['max_error_deg']),

@@ -16,8 +16,15 @@ positions and velocities. Two modes:
   the tick is flagged ``singular``); what is left of the spike is then clipped by
   the motor limits and flagged.
 
-θ̇c = K1·clip(θ* − θm, ±max_error) + (θ*(t_k + Δt) − θ*(t_k))/Δt (eq 11 with the
-feed-forward taken over the tick, which the integration holds it for). The
+θ̇c = K1·clip(θ* − θm, ±max_error) + Km·(θ* − θ(α, ϕ)) + (θ*(t_k + Δt) − θ*(t_k))/Δt:
+eq (11) with the feed-forward taken over the tick (the integration holds it for
+the tick), plus a model term Km on the commanded configuration's own θ. With
+drives that lag the command by τ, the measured loop is an integrator behind a
+delay, stable only for K1·τ ≲ 1; the model term has no delay, so it can be stiff
+(Km Δt ≈ 0.2) and keeps the commanded θ on θ*, while a modest K1 removes what
+the drives leave (and, with the clamp, bounds the wind-up while they are
+disarmed: the two terms balance at θ* − θ(α, ϕ) = −(K1/Km)·max_error). Km = 0
+is eq (11) as published. The
 Jacobian is evaluated at the predicted mid-tick configuration, so the step is
 second-order accurate. Motor speeds u̇1,2 = α̇(1 ∓ Jα) ∓ (1 + Jϕ)ϕ̇ (the time
 derivative of ``Geometry.motor_angles``) are clipped per motor to the
@@ -45,7 +52,8 @@ class LawConfig:
 
     mode: str = 'redundant'
     period: float = 1e-3            # s, control period Δt
-    k_theta: float = 200.0          # 1/s, K1 of eq (11)
+    k_theta: float = 20.0           # 1/s, K1 of eq (11), on the measured θm
+    k_model: float = 200.0          # 1/s, Km, on the commanded configuration's θ
     k_phi: float = 20.0             # 1/s, K2 of eq (12)
     phi_weight: float = 3.0         # cost of ϕ̇ deviation relative to α̇ (redundant)
     damping: float = 1e-3           # μ of the damped least squares (redundant)
@@ -59,14 +67,17 @@ class LawConfig:
         """Raise ValueError naming the first invalid field."""
         if self.mode not in MODES:
             raise ValueError(f'mode must be one of {MODES}, got {self.mode!r}')
-        for name in ('period', 'k_theta', 'k_phi', 'phi_weight', 'damping', 'singular_threshold',
-                     'max_error', 'max_phi', 'max_motor_speed', 'max_motor_accel'):
+        for name in ('period', 'k_theta', 'k_model', 'k_phi', 'phi_weight', 'damping',
+                     'singular_threshold', 'max_error', 'max_phi', 'max_motor_speed',
+                     'max_motor_accel'):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f'{name} must be finite and > 0, got {value!r}')
-        if self.k_theta * self.period >= 2.0:
-            raise ValueError(f'k_theta·period must be < 2 for a stable discrete loop, got '
-                             f'{self.k_theta * self.period:g}')
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f'{name} must be finite and ≥ 0, got {value!r}')
+            if value == 0.0 and name not in ('k_theta', 'k_model', 'k_phi'):
+                raise ValueError(f'{name} must be > 0, got {value!r}')
+        if (self.k_theta + self.k_model) * self.period >= 2.0:
+            raise ValueError(f'(k_theta + k_model)·period must be < 2 for a stable discrete '
+                             f'loop, got {(self.k_theta + self.k_model) * self.period:g}')
         return self
 
 
@@ -82,7 +93,7 @@ class MechanismLaw:
         """Start from a configuration (the measured one: no jump) at the given rates."""
         self.alpha, self.phi = float(alpha), float(phi)
         self.alpha_dot, self.phi_dot = float(alpha_dot), float(phi_dot)
-        _, j_alpha, j_phi = self.g.theta_jacobian_scalar(self.alpha, self.phi)
+        self.theta, j_alpha, j_phi = self.g.theta_jacobian_scalar(self.alpha, self.phi)
         self.u_dot = _motor_speeds(self.alpha_dot, self.phi_dot, j_alpha, j_phi)
 
     def step(self, theta_star, theta_star_next, phi_desired, frequency, theta_measured,
@@ -92,7 +103,8 @@ class MechanismLaw:
         _, j_alpha, j_phi = self.g.theta_jacobian_scalar(
             self.alpha + 0.5 * dt * self.alpha_dot, self.phi + 0.5 * dt * self.phi_dot)
         error = min(max(theta_star - theta_measured, -c.max_error), c.max_error)
-        theta_dot_c = c.k_theta * error + (theta_star_next - theta_star) / dt
+        theta_dot_c = (c.k_theta * error + c.k_model * (theta_star - self.theta)
+                       + (theta_star_next - theta_star) / dt)
         phi_dot_0 = c.k_phi * (phi_desired - phi_measured)
         singular = abs(j_alpha) < c.singular_threshold
         if c.mode == 'redundant':
@@ -115,7 +127,7 @@ class MechanismLaw:
             phi = math.copysign(self.phi_limit, phi)
             phi_dot = (phi - self.phi) / dt
         self.alpha, self.phi, self.alpha_dot, self.phi_dot = alpha, phi, alpha_dot, phi_dot
-        theta = self.g.theta_jacobian_scalar(alpha, phi)[0]
+        self.theta = theta = self.g.theta_jacobian_scalar(alpha, phi)[0]
         half = theta + phi
         return Command(alpha, phi, alpha_dot, phi_dot, theta, j_alpha, j_phi,
                        alpha - HALF_PI - half, alpha - HALF_PI + half, self.u_dot[0],

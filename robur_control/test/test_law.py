@@ -100,7 +100,7 @@ def test_the_paper_division_is_floored_and_flagged_at_the_singularity():
     theta = float(DEFAULT_GEOMETRY.theta(0.5 * math.pi, 0.5))
     cmd = law.step(theta + 1e-3, theta + 1e-3, 0.5, F, theta, 0.5)
     assert cmd.singular
-    expected = (config.k_theta * 1e-3 - cmd.j_phi * 0.0) / config.singular_threshold
+    expected = (config.k_theta + config.k_model) * 1e-3 / config.singular_threshold
     assert abs(cmd.alpha_dot) == pytest.approx(expected, rel=0.05)
 
 

@@ -15,7 +15,8 @@ controller:
     max_motor_speed: 80.0       # rad/s at the joint
     max_motor_accel: 5000.0     # rad/s² at the joint
     max_phi_deg: 74.0
-    k_theta: 200.0              # 1/s, K1 of eq (11)
+    k_theta: 20.0               # 1/s, K1 of eq (11), on the measured θ
+    k_model: 200.0              # 1/s, on the commanded configuration's θ (0: eq 11 as published)
     k_phi: 20.0                 # 1/s, K2 of eq (12)
     phi_weight: 3.0
     damping: 0.001
