@@ -12,7 +12,9 @@ import sys
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.event_handler import (
+    QoSSubscriptionEventType, SubscriptionEventCallbacks, UnsupportedEventTypeError)
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -53,6 +55,22 @@ def subscription_qos(publisher_profiles, depth: int) -> QoSProfile:
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
+def _lost_event(subscription):
+    """A message-lost event handle that no executor waits on, or None if unsupported.
+
+    Given to the EventsExecutor (SubscriptionEventCallbacks), Fast DDS 2.14 deadlocks: the
+    executor takes the event holding the GIL while the DDS listener thread, holding the
+    reader's lock, waits for the GIL (measured: hung in get_sample_lost_status). Polled from
+    a timer with no callback attached, the listener never needs the GIL.
+    """
+    try:
+        with subscription.handle:
+            return _rclpy.EventHandle(
+                subscription.handle, QoSSubscriptionEventType.RCL_SUBSCRIPTION_MESSAGE_LOST)
+    except UnsupportedEventTypeError:
+        return None
+
+
 def _descriptor(text, read_only=True, **ranges):
     return ParameterDescriptor(description=text, read_only=read_only, **ranges)
 
@@ -72,6 +90,7 @@ class RecorderNode(Node):
         self._closed = False
         self.lost = {}
         self._subs = {}
+        self._lost_events = {}
         self._skipped = set()
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._clock = self.get_clock()
@@ -157,15 +176,19 @@ class RecorderNode(Node):
         qos = subscription_qos(profiles, self._params['queue_depth'])
         self.lost[name] = 0
         callback = self._writer_callback(name)
-        # rclpy skips an event type the rmw does not support.
-        events = SubscriptionEventCallbacks(message_lost=self._lost_callback(name))
-        self._subs[name] = self.create_subscription(msg_type, name, callback, qos, raw=True,
-                                                    event_callbacks=events)
+        # No executor-driven event handlers at all (not even rclpy's default ones): see
+        # `_lost_event`.
+        self._subs[name] = self.create_subscription(
+            msg_type, name, callback, qos, raw=True,
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+        self._lost_events[name] = _lost_event(self._subs[name])
         self.get_logger().info(f'recording {name} [{type_name}]')
 
     def _writer_callback(self, name):
         write = self.bag.write
-        now = self._clock.now
+        # Clock.now() builds a Time object (2 us); the handle's get_now() is the same rcl
+        # clock (sim time included) in 0.5 us. The node keeps its clock alive while subscribed.
+        now = self._clock.handle.get_now
 
         def on_message(data):
             if self.failed is None:
@@ -175,12 +198,17 @@ class RecorderNode(Node):
                     self._fail(exc)
         return on_message
 
-    def _lost_callback(self, name):
-        def on_lost(status):
-            self.lost[name] += status.total_count_change
-        return on_lost
+    def poll_lost(self) -> None:
+        """Add the middleware's new message-lost counts (polled; see `_lost_event`)."""
+        for name, event in self._lost_events.items():
+            if event is not None:
+                with event:
+                    status = event.take_event()
+                if status is not None:
+                    self.lost[name] += status.total_count_change
 
     def _flush(self):
+        self.poll_lost()
         if self.recording:
             try:
                 self.bag.flush_if_due()
@@ -192,13 +220,26 @@ class RecorderNode(Node):
         if self.failed is None:
             self.failed = str(exc)
             self.get_logger().error(f'recording stopped: {exc}')
-            for sub in self._subs.values():
-                self.destroy_subscription(sub)
-            self._subs.clear()
+            self._destroy_subscriptions()
             self.bag.abort()
 
+    def _destroy_subscriptions(self):
+        self.poll_lost()
+        for event in self._lost_events.values():
+            if event is not None:
+                event.destroy_when_not_in_use()
+        self._lost_events.clear()
+        for sub in self._subs.values():
+            self.destroy_subscription(sub)
+        self._subs.clear()
+
+    def destroy_node(self):
+        self._destroy_subscriptions()
+        super().destroy_node()
+
     def close(self) -> dict:
-        """Finish the bag (idempotent) and return `report()`."""
+        """Stop recording, finish the bag (idempotent) and return `report()`."""
+        self._destroy_subscriptions()
         if self.recording:
             self._closed = True
             try:

@@ -1,0 +1,250 @@
+"""Recorder throughput beside same-run ceilings: a bare raw subscriber and a bare mcap writer.
+
+A publisher subprocess sends /joint_states (sensor_msgs/JointState, the six joints of
+/joint_states) paced at --rate for --seconds, then reports how many it sent. In this process,
+on one EventsExecutor, either (a) a bare raw subscriber that only counts or (b) the recorder
+takes them; (c) a bare `mcap` writer writes the same serialised message with no ROS at all.
+Throughput is counted over first..last receipt; loss = sent - received (and the recorder's
+detected loss). Each consumer is paced at rising rates until one loses messages; a flood (unpaced) run shows
+the ceilings.
+--rss-minutes N records at 5,000 msg/s for N minutes and prints the recorder's RSS over time.
+
+Run: . tools/env.sh && python bench/bench_recorder.py [--rates 20000 30000] [--rss-minutes 10]
+"""
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+
+PUBLISHER = textwrap.dedent('''
+    import sys, time
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+    from sensor_msgs.msg import JointState
+    rate, seconds = float(sys.argv[1]), float(sys.argv[2])
+    rclpy.init()
+    node = rclpy.create_node('bench_publisher')
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                     history=HistoryPolicy.KEEP_LAST)
+    pub = node.create_publisher(JointState, '/joint_states', qos)
+    names = ['motor_1', 'motor_2', 'motor_3', 'motor_4', 'dihedral', 'shoulder_incidence']
+    msg = JointState(name=names, position=[0.1] * 6, velocity=[0.2] * 6, effort=[0.3] * 6)
+    deadline = time.monotonic() + 20
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(1.0)  # let discovery settle both ways
+    sent, start, batch = 0, time.monotonic(), 50
+    while True:
+        now = time.monotonic() - start
+        if now >= seconds:
+            break
+        if rate > 0 and sent >= now * rate:
+            time.sleep(batch / rate / 4)
+            continue
+        for _ in range(batch):
+            msg.header.stamp.nanosec = sent % 1000000000
+            pub.publish(msg)
+            sent += 1
+    time.sleep(0.5)  # reliable delivery of the tail before the writer goes away
+    print(sent, flush=True)
+    node.destroy_node()
+    rclpy.shutdown()
+''')
+
+
+def _rss_mb() -> float:
+    with open('/proc/self/status') as f:
+        for line in f:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024
+    return float('nan')
+
+
+def _start_publisher(rate, seconds):
+    return subprocess.Popen([sys.executable, '-c', PUBLISHER, str(rate), str(seconds)],
+                            stdout=subprocess.PIPE, text=True)
+
+
+class _Counter:
+    """First/last receipt times and bytes of a subscriber that only counts."""
+
+    def __init__(self):
+        self.count = 0
+        self.bytes = 0
+        self.first = self.last = None
+
+    def __call__(self, data):
+        now = time.monotonic()
+        if self.first is None:
+            self.first = now
+        self.last = now
+        self.count += 1
+        self.bytes += len(data)
+
+
+def _run_ros(kind, rate, seconds, bag_dir):
+    """(received, msg/s, MB/s, loss, detected loss, rss start/end MB) for one consumer."""
+    import rclpy
+    from sensor_msgs.msg import JointState
+    from robur_bringup.spin import spin_nodes
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    counter = _Counter()
+    if kind == 'bare':
+        node = rclpy.create_node('bench_bare', context=context)
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        node.create_subscription(JointState, '/joint_states', counter, QoSProfile(
+            depth=10000, reliability=ReliabilityPolicy.RELIABLE), raw=True)
+    else:
+        from rclpy.parameter import Parameter
+        from robur_bringup.recorder_node import RecorderNode
+        node = RecorderNode(context=context, parameter_overrides=[
+            Parameter('bag', value=os.path.join(bag_dir, f'bench_{rate:.0f}_{time.time_ns()}')),
+            Parameter('topics', value=['/joint_states']),
+            Parameter('discovery_period', value=0.05)])
+        write = node.bag.write
+        # Time stamps for the rate: wrap the writer the subscription calls.
+        node.bag.write = lambda topic, data, t: (counter(data), write(topic, data, t))
+    rss0 = _rss_mb()
+    pub = _start_publisher(rate, seconds)
+    spin_nodes(context, [node], stop=lambda: pub.poll() is not None, wall_timeout=seconds + 30)
+    sent = int(pub.stdout.read().strip() or 0)
+    # Drain what is still queued.
+    spin_nodes(context, [node], stop=lambda: counter.count >= sent, wall_timeout=2.0)
+    detected = 0
+    if kind == 'recorder':
+        report = node.close()
+        detected = report['dropped']
+    rss1 = _rss_mb()
+    node.destroy_node()
+    context.try_shutdown()
+    span = (counter.last - counter.first) if counter.count > 1 else float('nan')
+    return {'received': counter.count, 'rate': counter.count / span,
+            'mbs': counter.bytes / span / 1e6, 'loss': sent - counter.count,
+            'detected': detected, 'rss': (rss0, rss1), 'sent': sent}
+
+
+def _bare_mcap(n, bag_dir):
+    """Messages/s and MB/s of `mcap.Writer` (zstd chunks) for the same serialised message."""
+    import mcap.writer
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+    from robur_bringup.mcapfile import ensure_zstd
+    from robur_bringup.msgdefs import full_definition
+    ensure_zstd()
+    names = ['motor_1', 'motor_2', 'motor_3', 'motor_4', 'dihedral', 'shoulder_incidence']
+    data = serialize_message(JointState(name=names, position=[0.1] * 6, velocity=[0.2] * 6,
+                                        effort=[0.3] * 6))
+    path = os.path.join(bag_dir, 'bare.mcap')
+    with open(path, 'wb') as f:
+        w = mcap.writer.Writer(f, compression=mcap.writer.CompressionType.ZSTD)
+        w.start(profile='ros2', library='bench')
+        sid = w.register_schema('sensor_msgs/msg/JointState', 'ros2msg',
+                                full_definition('sensor_msgs/msg/JointState').encode())
+        cid = w.register_channel('/joint_states', 'cdr', sid)
+        start = time.perf_counter()
+        for i in range(n):
+            w.add_message(cid, log_time=i, data=data, publish_time=i)
+        w.finish()
+        span = time.perf_counter() - start
+    return n / span, n * len(data) / span / 1e6
+
+
+_NAMES = {'bare': 'bare raw subscriber', 'recorder': 'recorder'}
+
+
+def _lossless(r) -> bool:
+    return r['loss'] == 0 and r['detected'] == 0
+
+
+def _ramp(kind, rates, seconds, bag_dir):
+    """Paced runs at increasing rates until the first one that loses messages."""
+    results = []
+    for rate in rates:
+        results.append((rate, _run_ros(kind, rate, seconds, bag_dir)))
+        if not _lossless(results[-1][1]):
+            break
+    return results
+
+
+def _row(name, r, ref=None):
+    ratio = f"{r['rate'] / ref['rate']:.2f}" if ref else ''
+    return (f"{name:<34} {r['rate']:>10,.0f} {r['mbs']:>7.2f} {ratio:>6} "
+            f"{r['sent']:>8,} {r['loss']:>6,} {r['detected']:>5}")
+
+
+def _rss_test(minutes, bag_dir):
+    import rclpy
+    from rclpy.parameter import Parameter
+    from robur_bringup.recorder_node import RecorderNode
+    from robur_bringup.spin import spin_nodes
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = RecorderNode(context=context, parameter_overrides=[
+        Parameter('bag', value=os.path.join(bag_dir, 'rss')),
+        Parameter('topics', value=['/joint_states'])])
+    seconds = minutes * 60
+    pub = _start_publisher(5000, seconds)
+    samples = [(0.0, _rss_mb())]
+    start = time.monotonic()
+    while pub.poll() is None:
+        spin_nodes(context, [node], wall_timeout=10.0)
+        samples.append((time.monotonic() - start, _rss_mb()))
+    sent = int(pub.stdout.read().strip() or 0)
+    spin_nodes(context, [node], stop=lambda: node.bag.message_count >= sent, wall_timeout=3.0)
+    report = node.close()
+    print(f'RSS over a {minutes} min recording at 5,000 msg/s '
+          f'(sent {sent:,}, recorded {node.bag.message_count:,}, detected loss '
+          f"{report['dropped']})")
+    print(f"{'t (s)':>8} {'RSS (MB)':>9}")
+    step = max(1, len(samples) // 30)
+    for t, rss in samples[::step] + samples[-1:]:
+        print(f'{t:>8.0f} {rss:>9.1f}')
+    peak = max(r for _, r in samples[1:]) if len(samples) > 1 else samples[0][1]
+    print(f'peak RSS {peak:.1f} MB; first minute {samples[min(6, len(samples) - 1)][1]:.1f} MB')
+    node.destroy_node()
+    context.try_shutdown()
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--rates', type=float, nargs='+', default=[20000, 30000, 35000, 40000],
+                        help='paced publish rates tried in turn, msg/s')
+    parser.add_argument('--seconds', type=float, default=2.0, help='publishing time per run')
+    parser.add_argument('--rss-minutes', type=float, default=0,
+                        help='instead: record at 5,000 msg/s this long and report RSS')
+    args = parser.parse_args(argv)
+    with tempfile.TemporaryDirectory(prefix='bench_recorder_') as bag_dir:
+        if args.rss_minutes:
+            _rss_test(args.rss_minutes, bag_dir)
+            return 0
+        ramp = {kind: _ramp(kind, args.rates, args.seconds, bag_dir)
+                for kind in ('bare', 'recorder')}
+        flood = {kind: _run_ros(kind, 0, args.seconds, bag_dir) for kind in ('bare', 'recorder')}
+        mcap_rate, mcap_mbs = _bare_mcap(200_000, bag_dir)
+    print(f"{'run (JointState, 6 joints)':<34} {'msg/s':>10} {'MB/s':>7} {'ratio':>6} "
+          f"{'sent':>8} {'lost':>6} {'det.':>5}")
+    for kind in ('bare', 'recorder'):
+        for rate, r in ramp[kind]:
+            print(_row(f'{_NAMES[kind]} paced {rate:,.0f}/s', r))
+    print(_row(f"{_NAMES['bare']}, flood", flood['bare']))
+    print(_row(f"{_NAMES['recorder']}, flood", flood['recorder'], flood['bare']))
+    print(f"{'bare mcap writer (zstd, no ROS)':<34} {mcap_rate:>10,.0f} {mcap_mbs:>7.2f}")
+    best = {kind: max((r['rate'] for _, r in ramp[kind] if _lossless(r)), default=0.0)
+            for kind in ramp}
+    ratio = best['recorder'] / best['bare'] if best['bare'] else float('nan')
+    print(f"highest zero-loss rate: bare subscriber {best['bare']:,.0f} msg/s, recorder "
+          f"{best['recorder']:,.0f} msg/s, ratio {ratio:.2f}")
+    rss = [r['rss'] for _, r in ramp['recorder']]
+    print(f'recorder process RSS: {rss[0][0]:.1f} MB at start, {rss[-1][1]:.1f} MB at end')
+    met = best['recorder'] >= 20000 and ratio >= 0.8
+    print(f"targets (>= 20,000 msg/s with zero loss, >= 0.8x the bare subscriber): "
+          f"{'met' if met else 'NOT met'}")
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
