@@ -14,9 +14,10 @@ counters).
 Ticks are on the ``control_period`` grid of the node clock. With
 ``use_sim_time`` the node runs in lockstep (common.md): the tick for t_k runs
 when the joint state stamped t_k is in (the simulator sends it before /clock =
-t_k); when the timer sees the clock at t_k first, the tick waits for that joint
-state, at most ``lockstep_timeout`` wall seconds (then it runs on the latest one
-and ``lockstep_timeouts`` counts it). A joint state repeated with the stamp of
+t_k); when the clock reaches t_k first (seen by the timer and by a clock-jump
+callback, as EventsExecutor's ROS-time timers can skip a 1 ms step), the tick
+waits for that joint state, at most ``lockstep_timeout`` wall seconds (then it
+runs on the latest one and ``lockstep_timeouts`` counts it). A joint state repeated with the stamp of
 the last tick (a simulator waiting for its first command) gets the last command
 again. Without sim time the timer runs the tick on the latest joint state.
 """
@@ -25,7 +26,8 @@ import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock, ClockType, JumpThreshold
+from rclpy.duration import Duration
 from rclpy.node import Node
 from robur_msgs.msg import MechanismState, WingState
 from sensor_msgs.msg import JointState
@@ -97,6 +99,12 @@ class ControllerNode(Node):
         self.create_subscription(JointState, '/joint_states', self._on_joint_states, 10)
         self.create_subscription(JointTrajectory, '/wing/trajectory', self._on_trajectory, 10)
         self.create_timer(self.p['control_period'], self._on_timer)
+        if self.lockstep:
+            # A ROS-time timer on EventsExecutor can miss single 1 ms clock steps after a
+            # large jump; every /clock update also reaches this callback (no extra topic).
+            self.jump_handle = self.get_clock().create_jump_callback(
+                JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None,
+                              on_clock_change=False), post_callback=lambda _: self._on_timer())
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(min(_DIAG_PERIOD, 0.25 * self.p['lockstep_timeout']), self._on_wall,
                           clock=wall)

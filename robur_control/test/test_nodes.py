@@ -3,10 +3,12 @@ import math
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
+from rclpy.time import Time
 
 from robur_testing import spin_until
 
@@ -270,3 +272,54 @@ def test_default_parameter_files_are_accepted(ros_context, node_class, name):
         assert node.get_parameter('control_period').value == 0.001
     finally:
         node.destroy_node()
+
+
+def test_lockstep_waits_for_the_joint_state_then_times_out(events_executor, ros_context, probe):
+    from rosgraph_msgs.msg import Clock
+    controller = ControllerNode(context=ros_context, parameter_overrides=params(
+        lockstep_timeout=0.3))
+    states = probe.create_publisher(JointState, '/joint_states', 10)
+    clock = probe.create_publisher(Clock, '/clock', 10)
+    commands = Recorder(probe, JointState, '/motor_commands')
+    add(events_executor, controller, probe)
+    plant = StubPlantNode(start=START, context=ros_context)  # only for its joint-state content
+    t0 = 2_000_000_000
+
+    def joint_state(t_ns):
+        plant.t_ns = t_ns
+        msg = JointState(name=['motor_1', 'motor_2', 'motor_3', 'motor_4', 'dihedral',
+                               'shoulder_incidence'],
+                         position=plant.u + list(plant.wing_angles()))
+        msg.header.stamp = Time(nanoseconds=t_ns).to_msg()
+        states.publish(msg)
+
+    def tick_clock(t_ns):
+        clock.publish(Clock(clock=Time(nanoseconds=t_ns).to_msg()))
+
+    def commanded(t_ns):
+        return any(stamp_ns(m.header.stamp) == t_ns for m in commands.messages)
+
+    try:
+        def first():
+            joint_state(t0)
+            tick_clock(t0)
+            return spin_until(events_executor, lambda: commanded(t0), timeout=0.2)
+        assert spin_until(events_executor, first, timeout=15.0)
+        # The clock comes first: the tick waits for its joint state.
+        t1 = t0 + 1_000_000
+        tick_clock(t1)
+        assert spin_until(events_executor, lambda: controller.pending_ns == t1, timeout=2.0)
+        assert not commanded(t1)
+        joint_state(t1)
+        assert spin_until(events_executor, lambda: commanded(t1), timeout=0.2)
+        assert controller.counters['lockstep_timeouts'] == 0
+        # The joint state never comes: the tick runs after lockstep_timeout, counted.
+        t2 = t1 + 1_000_000
+        tick_clock(t2)
+        start = time.monotonic()
+        assert spin_until(events_executor, lambda: commanded(t2), timeout=5.0)
+        assert time.monotonic() - start >= 0.25
+        assert controller.counters['lockstep_timeouts'] == 1
+    finally:
+        controller.destroy_node()
+        plant.destroy_node()
