@@ -19,6 +19,7 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
 
 import rclpy  # noqa: E402
+from benchlib import machine, report  # noqa: E402
 from rclpy.experimental import EventsExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
@@ -160,22 +161,25 @@ def lockstep_rate(with_generator):
 def main():
     wall = time.monotonic()
     costs = law_costs()
-    baseline = costs['theta_jacobian_scalar (baseline)']
-    print('robur_control bench: cost per control tick (µs), target law ≤ 50 µs')
-    print(f'{"":36s}{"µs":>10s}{"× baseline":>12s}')
-    for name, value in costs.items():
-        print(f'{name:36s}{value:10.2f}{value / baseline:12.1f}')
+    kinematics = costs.pop('theta_jacobian_scalar (baseline)')
     ping = ping_pong_rate()
     alone, state_alone = lockstep_rate(with_generator=False)
     system, state_system = lockstep_rate(with_generator=True)
-    print('\nlockstep tick rate on EventsExecutor (ticks/s), target ≥ 3000 (3× of 1 kHz)')
-    print(f'{"":42s}{"ticks/s":>10s}{"/ ping-pong":>13s}{"/ 1 kHz":>9s}')
-    print(f'{"bare rclpy ping-pong (baseline)":42s}{ping:10.0f}{1.0:13.2f}{ping / 1000:9.2f}')
+    rows = [(f'{name}, µs/tick', f'{value:.2f}', 'theta_jacobian_scalar, µs',
+             f'{kinematics:.2f}', f'{value / kinematics:.0f}x',
+             '<= 50 µs' if name.startswith('law') else '(reference)')
+            for name, value in costs.items()]
     for name, rate, state in (('controller + stub plant', alone, state_alone),
                               ('controller + stub plant + generator', system, state_system)):
         label = name if state == 'tracking' else f'{name} [{state}!]'
-        print(f'{label:42s}{rate:10.0f}{rate / ping:13.2f}{rate / 1000:9.2f}')
-    print(f'\n(finished in {time.monotonic() - wall:.1f} s)')
+        rows.append((f'lockstep {label}, ticks/s', f'{rate:.0f}',
+                     'bare rclpy ping-pong, round trips/s', f'{ping:.0f}', f'{rate / ping:.2f}x',
+                     f'>= 3000 (now {rate / 1000:.1f}x of 1 kHz)'))
+    print(f'robur_control on {machine()}')
+    report('control', rows)
+    laws_ok = all(v <= 50.0 for k, v in costs.items() if k.startswith('law'))
+    print(f'ok: law {laws_ok}, node {min(alone, system) >= 3000.0}; '
+          f'finished in {time.monotonic() - wall:.1f} s')
 
 
 if __name__ == '__main__':
