@@ -6,8 +6,11 @@ positions and velocities. Two modes:
 
 - ``redundant`` (default): the least-squares solution of the row equation
   Jα α̇ + Jϕ ϕ̇ = θ̇c closest (weights 1 and ``phi_weight``) to the nominal
-  (α̇0, ϕ̇0) = (2πf, K2(ϕd − ϕm)):
+  (α̇0, ϕ̇0) = (2πf, K2(±ϕd − ϕm)), ±ϕd on the side ϕ is on:
   q̇ = q̇0 + W⁻¹Jᵀ (J W⁻¹ Jᵀ + μ²)⁻¹ (θ̇c − J q̇0).
+  The nominal crank rate is also pulled (k_alpha) toward the crank phase that puts
+  the mechanism's stroke reversals (cos α = 0) on θ*'s, so that α and the stroke
+  stay in phase instead of slipping (which the hard constraint alone allows).
   At a stroke reversal Jα = 0 and ϕ̇ carries the tracking; the row [Jα, Jϕ]
   vanishes only at zero amplitude (ϕ = 0, sin α = 0), where the damping μ keeps
   q̇ at q̇0.
@@ -55,6 +58,7 @@ class LawConfig:
     k_theta: float = 20.0           # 1/s, K1 of eq (11), on the measured θm
     k_model: float = 200.0          # 1/s, Km, on the commanded configuration's θ
     k_phi: float = 20.0             # 1/s, K2 of eq (12)
+    k_alpha: float = 10.0           # 1/s, crank phase lock onto the stroke (redundant)
     phi_weight: float = 3.0         # cost of ϕ̇ deviation relative to α̇ (redundant)
     damping: float = 1e-3           # μ of the damped least squares (redundant)
     singular_threshold: float = 0.02  # ε: |Jα| floor of the paper's division
@@ -67,13 +71,13 @@ class LawConfig:
         """Raise ValueError naming the first invalid field."""
         if self.mode not in MODES:
             raise ValueError(f'mode must be one of {MODES}, got {self.mode!r}')
-        for name in ('period', 'k_theta', 'k_model', 'k_phi', 'phi_weight', 'damping',
+        for name in ('period', 'k_theta', 'k_model', 'k_phi', 'k_alpha', 'phi_weight', 'damping',
                      'singular_threshold', 'max_error', 'max_phi', 'max_motor_speed',
                      'max_motor_accel'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f'{name} must be finite and ≥ 0, got {value!r}')
-            if value == 0.0 and name not in ('k_theta', 'k_model', 'k_phi'):
+            if value == 0.0 and name not in ('k_theta', 'k_model', 'k_phi', 'k_alpha'):
                 raise ValueError(f'{name} must be > 0, got {value!r}')
         if (self.k_theta + self.k_model) * self.period >= 2.0:
             raise ValueError(f'(k_theta + k_model)·period must be < 2 for a stable discrete '
@@ -97,18 +101,27 @@ class MechanismLaw:
         self.u_dot = _motor_speeds(self.alpha_dot, self.phi_dot, j_alpha, j_phi)
 
     def step(self, theta_star, theta_star_next, phi_desired, frequency, theta_measured,
-             phi_measured):
-        """Advance one tick; returns a ``Command``."""
+             phi_measured, stroke_phase=None):
+        """Advance one tick; returns a ``Command``.
+
+        stroke_phase: ψ of θ* (``stroke_phase``), or None for no crank phase lock.
+        """
         c, dt = self.c, self.c.period
         _, j_alpha, j_phi = self.g.theta_jacobian_scalar(
             self.alpha + 0.5 * dt * self.alpha_dot, self.phi + 0.5 * dt * self.phi_dot)
         error = min(max(theta_star - theta_measured, -c.max_error), c.max_error)
         theta_dot_c = (c.k_theta * error + c.k_model * (theta_star - self.theta)
                        + (theta_star_next - theta_star) / dt)
-        phi_dot_0 = c.k_phi * (phi_desired - phi_measured)
+        # ±ϕd give the same stroke, in opposite phase to α: pull toward the branch ϕ is on,
+        # never through ϕ = 0 (zero amplitude, where the row [Jα, Jϕ] vanishes).
+        phi_dot_0 = c.k_phi * (math.copysign(phi_desired, self.phi) - phi_measured)
         singular = abs(j_alpha) < c.singular_threshold
         if c.mode == 'redundant':
             alpha_dot_0 = TWO_PI * frequency
+            if stroke_phase is not None:
+                # θ ≈ −(b/a) sin ϕ sin α: θ* = mid + A sin ψ wants α = ψ + π (ϕ > 0) or ψ.
+                target = stroke_phase + (math.pi if self.phi >= 0.0 else 0.0)
+                alpha_dot_0 += c.k_alpha * math.remainder(target - self.alpha, TWO_PI)
             residual = theta_dot_c - j_alpha * alpha_dot_0 - j_phi * phi_dot_0
             gain = residual / (j_alpha * j_alpha + j_phi * j_phi / c.phi_weight
                                + c.damping * c.damping)
@@ -149,6 +162,13 @@ class MechanismLaw:
         alpha_dot = 0.5 * (u1_dot + u2_dot)
         phi_dot = (0.5 * (u2_dot - u1_dot) - j_alpha * alpha_dot) / (1.0 + j_phi)
         return alpha_dot, phi_dot, speed_sat, accel_sat
+
+
+def stroke_phase(theta_star, theta_dot_star, mid, frequency):
+    """ψ with θ* ≈ mid + A sin ψ: atan2(θ* − mid, θ̇*/2πf); None when f = 0 (no beat)."""
+    if frequency <= 0.0:
+        return None
+    return math.atan2(theta_star - mid, theta_dot_star / (TWO_PI * frequency))
 
 
 def _motor_speeds(alpha_dot, phi_dot, j_alpha, j_phi):

@@ -20,7 +20,7 @@ import numpy as np
 
 from robur_kinematics import rear_for_incidence
 from robur_control.blend import Transition
-from robur_control.law import MechanismLaw
+from robur_control.law import MechanismLaw, stroke_phase
 from robur_control.waveforms import Constant
 from robur_control.window import NS, Window
 
@@ -109,6 +109,7 @@ class Tracker:
         # Per window, not per tick: ϕd from max |θ*| (eq 8 inverse) and the beat frequency.
         mech.phi_desired = tuple(float(p) for p in self.g.phase_for_amplitude(mech.max_abs()))
         mech.frequency = (mech.beat_frequency(0), mech.beat_frequency(1))
+        mech.mid = tuple(0.5 * (mech.positions.max(axis=1) + mech.positions.min(axis=1)))
         if self.window is None or mech.start_ns > self.window.start_ns:
             self.previous = self.window
         self.window = mech
@@ -149,8 +150,11 @@ class Tracker:
             self.state = STATES[1]
         self._update_state(t, t_ns)
         theta_star, theta_next, theta_dot, frequency, phi_desired = self._reference(t, t_ns)
+        mid = self.window.mid if self.state == 'tracking' else (0.0, 0.0)
         commands = [law.step(theta_star[i], theta_next[i], phi_desired[i], frequency[i],
-                             measured[i][0], measured[i][1])
+                             measured[i][0], measured[i][1],
+                             stroke_phase(theta_star[i], theta_dot[i], mid[i], frequency[i])
+                             if self.state == 'tracking' else None)
                     for i, law in enumerate(self.laws)]
         self.last = Tick(commands, theta_star, theta_dot, [m[0] for m in measured], phi_desired,
                          'rest' if self.state == 'resting' else self.law_config.mode)

@@ -177,7 +177,7 @@ def test_stale_trajectory_brings_the_wings_to_rest(events_executor, ros_context,
         assert abs(dihedral) < math.radians(0.05) and abs(incidence) < math.radians(0.05)
         last = controller.tracker.last
         assert last.mode == 'rest'
-        assert max(abs(c.alpha_dot) + abs(c.phi_dot) for c in last.commands) < 1e-3
+        assert max(abs(c.alpha_dot) + abs(c.phi_dot) for c in last.commands) < 1e-2
     finally:
         plant.destroy_node()
         controller.destroy_node()

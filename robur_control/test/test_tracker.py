@@ -1,0 +1,107 @@
+"""The controller core without ROS: measurement, state machine, window hand-over, rest."""
+import math
+
+import numpy as np
+import pytest
+
+from robur_kinematics import DEFAULT_GEOMETRY as G
+from robur_kinematics import incidence_from_rear
+from robur_control.law import LawConfig
+from robur_control.tracker import Measurement, Tracker, TrackerConfig
+from robur_control.waveforms import Periodic, PhaseClock, SinusoidShape
+from robur_control.window import sample
+
+MS = 1_000_000
+WAVE = Periodic(SinusoidShape((0.35, 0.1), lag=(0.0, 0.5 * math.pi)), PhaseClock(4.0))
+
+
+def measurement(config, state, gear='direct'):
+    u = [float(x) for alpha, phi in state for x in G.motor_angles(alpha, phi)]
+    theta = [float(G.theta(alpha, phi)) for alpha, phi in state]
+    return Measurement(u, theta[0], float(incidence_from_rear(theta[0], theta[1], gear)))
+
+
+def run(tracker, state, ticks, windows=None, gear='direct', start=0):
+    """Close the loop on a perfect plant; windows: {tick: window} delivered at that tick."""
+    out = []
+    for k in range(start, start + ticks):
+        if windows and k in windows:
+            tracker.accept_window(windows[k], k * 1e-3)
+        result = tracker.tick(k * MS, measurement(tracker.c, state, gear))
+        state = [(c.alpha, c.phi) for c in result.commands]
+        out.append((tracker.state, result))
+    return out, state
+
+
+@pytest.mark.parametrize('source', ['wing_encoders', 'motor_angles'])
+def test_both_measurements_read_the_same_state(source):
+    tracker = Tracker(G, LawConfig(), TrackerConfig(measurement=source))
+    state = [(1.0, 0.5), (-0.3, 0.2)]
+    tracker.tick(0, measurement(tracker.c, state))
+    measured = tracker.measure(measurement(tracker.c, state))
+    for (theta, phi, alpha), (a, p) in zip(measured, state):
+        assert (alpha, phi) == pytest.approx((a, p), abs=1e-10)
+        assert theta == pytest.approx(float(G.theta(a, p)), abs=1e-10)
+
+
+def test_waits_then_holds_then_tracks_without_a_jump():
+    tracker = Tracker(G, LawConfig(), TrackerConfig(start_blend=0.1))
+    assert tracker.state == 'waiting_for_joint_states'
+    state = [(math.pi, 0.6), (math.pi, 0.2)]
+    held, state = run(tracker, state, 20)
+    assert all(s == 'waiting_for_trajectory' for s, _ in held)
+    assert all(abs(c.alpha_dot) + abs(c.phi_dot) == 0.0 for _, r in held for c in r.commands)
+    windows = {20 + 50 * i: sample(WAVE, (20 + 50 * i) * MS, 5 * MS, 101) for i in range(20)}
+    tracked, _ = run(tracker, state, 900, windows, start=20)
+    assert tracked[0][0] == 'tracking' and tracked[-1][0] == 'tracking'
+    theta = np.array([[c.theta for c in r.commands] for _, r in tracked])
+    assert np.abs(np.diff(theta, axis=0)).max() < 0.02  # no jump (θ̇ ≤ 20 rad/s here)
+    # After the start blend, θ follows θ*(t + Δt) (hand-over between windows included).
+    t = (np.arange(20, 920)[300:] + 1) * 1e-3
+    want = WAVE.evaluate(t)[0].T
+    assert np.abs(theta[300:] - want).max() < math.radians(0.01)
+
+
+def test_differential_gear_maps_incidence_on_the_rear_mechanism():
+    config = TrackerConfig(gear_mode='differential', gear_ratio=2.0)
+    tracker = Tracker(G, LawConfig(), config)
+    window = sample(WAVE, 0, 5 * MS, 101)
+    tracker.accept_window(window, 0.0)
+    front, rear = tracker.window.positions
+    assert front == pytest.approx(window.positions[0])
+    assert rear == pytest.approx(window.positions[0] + window.positions[1] / 2.0)
+
+
+def test_unreachable_window_is_refused_and_the_last_one_stays():
+    tracker = Tracker(G, LawConfig(), TrackerConfig())
+    good = sample(WAVE, 0, 5 * MS, 101)
+    assert tracker.accept_window(good, 0.0) is None
+    kept = tracker.window
+    beyond = sample(Periodic(SinusoidShape((math.radians(50.0), 0.0)), PhaseClock(4.0)), 0,
+                    5 * MS, 101)
+    code, reason = tracker.accept_window(beyond, 0.0)
+    assert code == 'unreachable' and 'beyond the mechanism reach' in reason
+    assert tracker.window is kept
+
+
+def test_stale_trajectory_rests_smoothly_and_holds():
+    config = TrackerConfig(timeout=0.1, rest_time=0.3, rest_angles=(math.radians(5.0), 0.0))
+    tracker = Tracker(G, LawConfig(), config)
+    state = [(math.pi, 0.6), (math.pi, 0.2)]
+    windows = {0: sample(WAVE, 0, 5 * MS, 101)}  # 0.5 s, never refreshed
+    out, state = run(tracker, state, 1200, windows)
+    states = [s for s, _ in out]
+    first_rest = states.index('resting')
+    assert 100 <= first_rest <= 102  # the timeout, in ticks
+    theta = np.array([[c.theta for c in r.commands] for _, r in out])
+    assert np.abs(np.diff(theta, axis=0)).max() < 0.02  # into rest without a jump
+    final = out[-1][1]
+    assert final.mode == 'rest'
+    assert final.commands[0].theta == pytest.approx(math.radians(5.0), abs=1e-5)
+    assert final.commands[1].theta == pytest.approx(0.0, abs=1e-5)
+    assert max(abs(c.alpha_dot) + abs(c.phi_dot) for c in final.commands) < 1e-4
+    # A new window blends back in.
+    back, _ = run(tracker, state, 90, {1200: sample(WAVE, 1200 * MS, 5 * MS, 101)}, start=1200)
+    assert back[-1][0] == 'tracking'
+    theta = np.array([[c.theta for c in r.commands] for _, r in back])
+    assert np.abs(np.diff(theta, axis=0)).max() < 0.02
