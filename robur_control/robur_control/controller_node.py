@@ -17,9 +17,10 @@ when the joint state stamped t_k is in (the simulator sends it before /clock =
 t_k); when the clock reaches t_k first (seen by the timer and by a clock-jump
 callback, as EventsExecutor's ROS-time timers can skip a 1 ms step), the tick
 waits for that joint state, at most ``lockstep_timeout`` wall seconds (then it
-runs on the latest one and ``lockstep_timeouts`` counts it). A joint state repeated with the stamp of
-the last tick (a simulator waiting for its first command) gets the last command
-again. Without sim time the timer runs the tick on the latest joint state.
+runs on the latest one and ``lockstep_timeouts`` counts it). A joint state
+repeated with the stamp of the last tick (a simulator waiting for its first
+command) gets the last command again. Without sim time the timer runs the tick on
+the latest joint state.
 """
 import math
 import sys
@@ -49,6 +50,8 @@ _SPECS = [
     ('k_model', 200.0, 'gain on the commanded configuration\'s θ error (1/s); 0: eq (11) as '
      'published', (0.0, 1e5), True),
     ('k_phi', 20.0, 'K2 of eq (12), ϕ pull toward ϕd (1/s)', (0.0, 1e5), True),
+    ('k_alpha', 10.0, 'redundant: crank phase lock onto the stroke (1/s); 0: none', (0.0, 1e4),
+     True),
     ('phi_weight', 3.0, 'redundant: cost of ϕ̇ deviations relative to α̇', (1e-6, 1e6), True),
     ('damping', 1e-3, 'redundant: damping μ of the least squares', (1e-9, 1.0), True),
     ('singular_threshold', 0.02, 'paper: |Jα| floor of the division, and the singular flag',
@@ -125,7 +128,8 @@ class ControllerNode(Node):
             raise StartupError('incidence_gear_ratio: must not be 0')
         fields = dict(mode=p['mode'], period=p['control_period'], k_theta=p['k_theta'],
                       k_model=p['k_model'],
-                      k_phi=p['k_phi'], phi_weight=p['phi_weight'], damping=p['damping'],
+                      k_phi=p['k_phi'], k_alpha=p['k_alpha'], phi_weight=p['phi_weight'],
+                      damping=p['damping'],
                       singular_threshold=p['singular_threshold'],
                       max_error=math.radians(p['max_error_deg']),
                       max_phi=math.radians(p['max_phi_deg']),

@@ -118,8 +118,8 @@ class TrajectoryGeneratorNode(Node):
             raise StartupError(f'geometry.a/geometry.b/geometry.L: {error}') from None
         mode, ratio = p['incidence_gear_mode'], p['incidence_gear_ratio']
         if mode not in ('direct', 'differential') or ratio == 0.0:
-            raise StartupError(f'incidence_gear_mode/incidence_gear_ratio: need direct|differential '
-                               f'and a non-zero ratio, got {mode!r}, {ratio!r}')
+            raise StartupError(f'incidence_gear_mode/incidence_gear_ratio: need direct or '
+                               f'differential and a non-zero ratio, got {mode!r}, {ratio!r}')
         self.control_ns = round(p['control_period'] * NS)
         self.sample_ns = round(p['sample_period'] * NS)
         if self.sample_ns % self.control_ns:

@@ -1,4 +1,4 @@
-"""main() of both nodes: rclpy init, one EventsExecutor, clean shutdown, exit 2 on bad parameters."""
+"""main() of both nodes: rclpy init, one EventsExecutor, clean shutdown, exit 2 on bad input."""
 import sys
 
 import rclpy

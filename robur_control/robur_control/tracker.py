@@ -149,12 +149,11 @@ class Tracker:
             self.phi_desired = tuple(phi for _, phi, _ in measured)
             self.state = STATES[1]
         self._update_state(t, t_ns)
-        theta_star, theta_next, theta_dot, frequency, phi_desired = self._reference(t, t_ns)
-        mid = self.window.mid if self.state == 'tracking' else (0.0, 0.0)
+        theta_star, theta_next, theta_dot, frequency, phi_desired, mid = self._reference(t, t_ns)
         commands = [law.step(theta_star[i], theta_next[i], phi_desired[i], frequency[i],
                              measured[i][0], measured[i][1],
-                             stroke_phase(theta_star[i], theta_dot[i], mid[i], frequency[i])
-                             if self.state == 'tracking' else None)
+                             None if mid is None else
+                             stroke_phase(theta_star[i], theta_dot[i], mid[i], frequency[i]))
                     for i, law in enumerate(self.laws)]
         self.last = Tick(commands, theta_star, theta_dot, [m[0] for m in measured], phi_desired,
                          'rest' if self.state == 'resting' else self.law_config.mode)
@@ -193,16 +192,18 @@ class Tracker:
         self.state = 'resting'
 
     def _reference(self, t, t_ns):
-        """θ*(t), θ*(t + Δt), θ̇*(t), f, ϕd per mechanism, for the state in force."""
+        """θ*(t), θ*(t + Δt), θ̇*(t), f, ϕd per mechanism, and the window's stroke mid-angles
+        (None outside tracking: no crank phase lock), for the state in force."""
         times = np.array([t, t + self.dt])
         if self.state == STATES[1]:
             theta = self.hold.values
-            return theta, theta, (0.0, 0.0), (0.0, 0.0), self.phi_desired
+            return theta, theta, (0.0, 0.0), (0.0, 0.0), self.phi_desired, None
         if self.state == 'resting':
             theta, theta_dot, _ = self.rest_reference.evaluate(times)
             fade = 1.0 - _weight((t - self.rest_start) / self.c.rest_time)
             frequency = tuple(f * fade for f in self.rest_frequency)
-            return theta[:, 0], theta[:, 1], theta_dot[:, 0], frequency, self.phi_desired
+            return (theta[:, 0], theta[:, 1], theta_dot[:, 0], frequency, self.phi_desired,
+                    None)
         window = self._covering(t_ns)
         theta, theta_dot = window.at(t)
         theta_next = window.at(t + self.dt)[0]
@@ -218,7 +219,7 @@ class Tracker:
             if w >= 1.0:
                 self.blend_from = None
         self.phi_desired, self.frequency = phi_desired, frequency
-        return theta, theta_next, theta_dot, frequency, phi_desired
+        return theta, theta_next, theta_dot, frequency, phi_desired, window.mid
 
 
 def _weight(tau):

@@ -20,7 +20,10 @@ DOFS = ('dihedral', 'shoulder_incidence')
 
 
 def smoothstep(tau):
-    """Quintic S(τ) = 6τ⁵ − 15τ⁴ + 10τ³ on [0, 1] (C²: S', S'' vanish at both ends), with S', S''."""
+    """Quintic S(τ) = 6τ⁵ − 15τ⁴ + 10τ³ on [0, 1], with S' and S''.
+
+    C²: S' and S'' vanish at both ends.
+    """
     tau = np.clip(tau, 0.0, 1.0)
     t2 = tau * tau
     return (t2 * tau * (10.0 + tau * (6.0 * tau - 15.0)),
@@ -61,7 +64,7 @@ class PhaseClock:
         return float(self(t)[1])
 
     def ramped_to(self, frequency, t0, ramp_time):
-        """A clock equal to this one up to t0 that then ramps to ``frequency`` over ``ramp_time``."""
+        """A clock equal to this one up to t0, then ramping to ``frequency`` over ``ramp_time``."""
         p, f, _ = self(t0)
         return PhaseClock(frequency, t0, float(p), float(f), ramp_time)
 
@@ -276,7 +279,8 @@ def _columns_to_arrays(columns, loop, fail):
         except (TypeError, ValueError):
             fail(f'{key} has a value that is not a number')
         if not np.all(np.isfinite(values)):
-            fail(f'{key} has a NaN or infinite value at sample {int(np.argmin(np.isfinite(values)))}')
+            bad = int(np.argmin(np.isfinite(values)))
+            fail(f'{key} has a NaN or infinite value at sample {bad}')
         series[name] = values
     missing = [n for n in ('time',) + DOFS if n not in series]
     if missing:

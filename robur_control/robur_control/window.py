@@ -27,7 +27,8 @@ def grid_start_ns(now_ns, period_ns):
 
 
 class Window:
-    """Samples of θ*(t) from ``start_ns``: times (n,) s, positions/velocities/accelerations (2, n)."""
+    """Samples of θ*(t) from ``start_ns``: times (n,) s; positions, velocities and
+    accelerations (2, n)."""
 
     def __init__(self, start_ns, times, positions, velocities, accelerations=None):
         self.start_ns = int(start_ns)

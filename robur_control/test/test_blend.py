@@ -1,4 +1,4 @@
-"""Blending: every change keeps θ and θ̇ (and θ̈) continuous; the phase survives frequency changes."""
+"""Blending: every change keeps θ, θ̇ (and θ̈) continuous; phase survives frequency changes."""
 import numpy as np
 import pytest
 
@@ -22,7 +22,8 @@ def base():
 CHANGES = {
     'amplitude': (SinusoidShape((0.2, 0.05)), 4.0),
     'frequency': (SinusoidShape((0.4, 0.1), lag=(0.0, 0.3)), 5.0),
-    'waveform kind': (FourierShape((0.0, 0.0), [[0.0, 0.05], [0, 0]], [[0.3, 0.06], [0.1, 0]]), 3.0),
+    'waveform kind': (FourierShape((0.0, 0.0), [[0.0, 0.05], [0, 0]], [[0.3, 0.06], [0.1, 0]]),
+                      3.0),
     'to rest': Constant((0.1, 0.0)),
     'to manoeuvre': Manoeuvre([0.0, 0.5, 1.0], [[0.0, 0.3, 0.0], [0.0, 0.0, 0.0]], t_start=T0),
 }
@@ -56,7 +57,8 @@ def test_frequency_change_keeps_the_stroke_amplitude():
     blended = change(base(), CHANGES['frequency'], T0, DURATION)
     t = np.linspace(T0, T0 + DURATION, 2001)
     theta, theta_dot, _ = blended.evaluate(t)
-    envelope = np.sqrt(theta[0] ** 2 + (theta_dot[0] / (2 * np.pi * blended.frequency_at(t[0]))) ** 2)
+    omega = 2 * np.pi * blended.frequency_at(t[0])
+    envelope = np.sqrt(theta[0] ** 2 + (theta_dot[0] / omega) ** 2)
     assert envelope.min() > 0.3
     assert blended.frequency_at(T0 + DURATION) == pytest.approx(5.0)
 
@@ -69,7 +71,8 @@ def test_nested_changes_stay_continuous():
 
 
 def test_transition_to_rest_matches_both_ends():
-    y0, v0, a0, y1 = np.array([0.3, -0.1]), np.array([2.0, 0.5]), np.array([-10.0, 1.0]), np.zeros(2)
+    y0, v0, a0 = np.array([0.3, -0.1]), np.array([2.0, 0.5]), np.array([-10.0, 1.0])
+    y1 = np.zeros(2)
     rest = Transition(1.0, 0.4, y0, v0, a0, y1)
     y, v, a = rest.evaluate(np.array([1.0, 1.4, 2.0]))
     assert y[:, 0] == pytest.approx(y0) and v[:, 0] == pytest.approx(v0)

@@ -111,7 +111,7 @@ def test_manoeuvre_files_csv_and_yaml(tmp_path):
 @pytest.mark.parametrize('name, text, message', [
     ('a.csv', 'time,dihedral\n0,0\n1,0\n', r"missing column\(s\) \['shoulder_incidence'\]"),
     ('a.csv', 'time,dihedral,shoulder_incidence\n0,0,0\n0,1,0\n', 'increase strictly; sample 1'),
-    ('a.csv', 'time,dihedral,shoulder_incidence\n0,0,0\n1,x,0\n', 'dihedral has a value that is not'),
+    ('a.csv', 'time,dihedral,shoulder_incidence\n0,0,0\n1,x,0\n', 'dihedral has a value that'),
     ('a.csv', 'time,dihedral,shoulder_incidence\n0,0,0\n1,nan,0\n', 'NaN or infinite'),
     ('a.csv', 'time,dihedral,shoulder_incidence\n0,0,0\n', 'at least 2 samples'),
     ('a.csv', 'time,dihedral,shoulder_incidence\n0,0,0\n1,0\n', 'row 3 has 2 fields'),

@@ -18,6 +18,7 @@ controller:
     k_theta: 20.0               # 1/s, K1 of eq (11), on the measured θ
     k_model: 200.0              # 1/s, on the commanded configuration's θ (0: eq 11 as published)
     k_phi: 20.0                 # 1/s, K2 of eq (12)
+    k_alpha: 10.0               # 1/s, crank phase lock onto the stroke (redundant mode)
     phi_weight: 3.0
     damping: 0.001
     singular_threshold: 0.02    # paper mode: |Jα| floor
