@@ -1,0 +1,177 @@
+"""Launch-free system tests: generator + controller + hw_sim in one process, lockstep sim time.
+
+Closed-loop tracking with the simulated drives per Table 1 regime and frequency, a regime
+switch in flight, a manoeuvre from a file, the paper's law against the redundant one, and a
+recorded run read back with rosbags. The figures are printed in the terminal summary.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from robur_kinematics import table1
+from robur_testing.system import Log, System, figures, peak_deg, regime_parameters, rms_deg
+
+RUN = 2.0                # simulated seconds of flight after arming
+BOUND_DEG = 0.5          # RMS tracking error per DOF
+RATED_POWER = 30.0       # W per motor (the paper), beat-mean electrical power
+HEADER = (f'{"regime":10} {"f Hz":>4} | {"DI rms°":>7} {"peak°":>6} | {"SINC rms°":>9} '
+          f'{"peak°":>6} | {"|u̇| rad/s":>9} {"|i| A":>6} {"P pk W":>7} {"P mean W":>8}')
+
+# Known failures (issue 7 report): the closed loop commands motor speeds beyond the ideal
+# crank's 2πf(1 + |Jα|), the drives saturate at the 14.8 V back-EMF speed (~49 rad/s at the
+# joint) and at the current limit; 16-20 m/s at 5 Hz needs > 30 W per motor even with the
+# ideal crank (robur_hw_sim.sizing). Not strict: the controller is still being tuned.
+_SATURATED = 'drives saturate (back-EMF speed / current limit); see the issue 7 report'
+KNOWN = {('16-20 m/s', 4.0): _SATURATED, ('10-12 m/s', 5.0): _SATURATED,
+         ('16-20 m/s', 5.0): 'needs > 30 W per motor (robur_hw_sim.sizing); ' + _SATURATED}
+
+
+def row(name, frequency, f):
+    return (f'{name:10} {frequency:4g} | {f["di_rms"]:7.3f} {f["di_peak"]:6.3f} | '
+            f'{f["sinc_rms"]:9.3f} {f["sinc_peak"]:6.3f} | {f["speed"]:9.1f} '
+            f'{f["current"]:6.2f} {f["power_peak"]:7.1f} {f["power_mean"]:8.1f}')
+
+
+def fly(ros_context, generator, hw_sim, controller=None, duration=RUN, recorder=None):
+    """Run the system for ``duration`` after arming; returns (system log, measuring start)."""
+    with System(ros_context, generator=generator, hw_sim=hw_sim, controller=controller,
+                recorder=recorder) as system:
+        armed = system.start()
+        assert system.run_until(armed + duration, wall_timeout=60.0), 'lockstep stalled'
+        assert system.alive() == []
+        blend = system.nodes['controller'].p['start_blend_time']
+        frequency = generator.get('frequency', 0.0)
+        start = armed + blend + (1.0 / frequency if frequency else 0.0)
+        counters = system.log.latest_status('hw_sim')
+        report = system.nodes['recorder'].close() if recorder is not None else None
+    return system.log, start, counters, report
+
+
+def check_ratings(f):
+    from robur_hw_sim.drive import DriveParams
+    drive = DriveParams()
+    assert f['speed'] <= drive.max_speed, f
+    assert f['current'] <= drive.current_limit * 1.01, f
+    assert f['power_mean'] <= RATED_POWER, f
+    assert f['faults'] == [], f
+
+
+CASES = [pytest.param(r, f, id=f'{r.name.replace(" ", "")}-{f:g}Hz',
+                      marks=[pytest.mark.xfail(strict=False, reason=KNOWN[(r.name, f)])]
+                      if (r.name, f) in KNOWN else [])
+         for r in table1.REGIMES for f in table1.FREQUENCY_RANGE[:1] + (4.0, 5.0)]
+
+
+@pytest.mark.parametrize('regime, frequency', CASES)
+def test_tracks_every_table1_regime(ros_context, report_row, regime, frequency):
+    generator, hw_sim = regime_parameters(regime, frequency)
+    log, start, _, _ = fly(ros_context, generator, hw_sim)
+    f = figures(log, start)
+    report_row('closed-loop tracking, Table 1 presets (after the start blend and one beat)',
+               HEADER, row(regime.name, frequency, f))
+    assert f['samples'] >= 0.9 * (RUN - (start - log.measured()[0][0])) * 1000
+    assert f['di_rms'] < BOUND_DEG and f['sinc_rms'] < BOUND_DEG, f
+    check_ratings(f)
+
+
+def test_regime_switch_in_flight_is_continuous(ros_context, report_row):
+    slow, fast = table1.REGIMES[0], table1.REGIMES[1]
+    generator, hw_sim = regime_parameters(slow, table1.PRESET_FREQUENCY)
+    with System(ros_context, generator=dict(generator, flight_speed=7.0), hw_sim=hw_sim) as s:
+        armed = s.start()
+        assert s.run_until(armed + 1.0)
+        reply = s.set_regime(11.0)
+        assert reply.success, reply.message
+        assert reply.dihedral_amplitude == pytest.approx(
+            table1.preset_semi_amplitude(fast, 'dihedral'))
+        switched, blend = s.sim_time, reply.blend_time
+        assert s.run_until(switched + blend + 1.0)
+        assert s.alive() == []
+        hw = s.log.latest_status('hw_sim')
+    # The commanded trajectory (θ*, θ̇* at each tick, /wing/state) has no jump at the switch.
+    t, _, theta, theta_dot = s.log.wing_state_array(armed + 0.6)
+    dt = np.diff(t)
+    assert np.allclose(dt, 1e-3)
+    around = (t[1:] > switched - 0.05) & (t[1:] < switched + blend + 0.05)
+    steps = np.abs(np.diff(theta, axis=0))[around].max()
+    rate_steps = np.abs(np.diff(theta_dot, axis=0))[around].max()
+    # A smooth θ* moves at most |θ̇|max·Δt per tick; θ̇* at most |θ̈|max·Δt (4 Hz, ≤ 20°: ~13 rad/s²).
+    peak_rate = np.abs(theta_dot).max()
+    assert steps <= 1.2 * peak_rate * 1e-3, steps
+    assert rate_steps < 0.05 * peak_rate, rate_steps
+    assert hw['faults'] == 'NONE,NONE,NONE,NONE' and hw['fault_events'] == '0', hw
+    assert s.log.latest_status('controller')['state'] == 'tracking'
+    after = figures(s.log, switched + blend + 1.0 / table1.PRESET_FREQUENCY)
+    during = figures(s.log, switched)
+    report_row('regime switch 7 -> 11 m/s in flight', f'{"":10} {"":4} ' + HEADER[16:],
+               row('after', 4.0, after) + f'   (peak during the blend: DI {during["di_peak"]:.3f}°)')
+    assert after['di_rms'] < BOUND_DEG and after['sinc_rms'] < BOUND_DEG, after
+    # The new amplitude is flown.
+    t_m, wing, _, _ = s.log.measured(switched + blend + 0.25)
+    assert peak_deg(wing[:, 0]) == pytest.approx(math.degrees(
+        table1.preset_semi_amplitude(fast, 'dihedral')), abs=0.5)
+
+
+def test_non_periodic_manoeuvre_from_a_file(ros_context, tmp_path, report_row):
+    path = tmp_path / 'manoeuvre.csv'
+    times = [0.0, 0.4, 0.7, 1.0, 1.4, 1.8, 2.2]
+    dihedral = [0.0, 0.0, 12.0, -8.0, 15.0, 3.0, 3.0]
+    incidence = [0.0, 0.0, 4.0, -3.0, 2.0, 0.0, 0.0]
+    path.write_text('time,dihedral_deg,shoulder_incidence_deg\n' + ''.join(
+        f'{t},{d},{i}\n' for t, d, i in zip(times, dihedral, incidence)))
+    generator = {'waveform': 'manoeuvre', 'manoeuvre_file': str(path)}
+    log, start, hw, _ = fly(ros_context, generator, {}, duration=2.5)
+    f = figures(log, start)
+    report_row('manoeuvre from a CSV file', HEADER, row('manoeuvre', 0.0, f))
+    t, wing, _, _ = log.measured(start)
+    assert peak_deg(wing[:, 0]) > 14.0  # the manoeuvre was flown, not the hold
+    assert f['di_rms'] < BOUND_DEG and f['sinc_rms'] < BOUND_DEG, f
+    assert f['faults'] == [] and hw['faults'] == 'NONE,NONE,NONE,NONE'
+
+
+def test_paper_against_redundant_law(ros_context, report_row):
+    regime = table1.REGIMES[1]
+    generator, hw_sim = regime_parameters(regime, table1.PRESET_FREQUENCY)
+    out = {}
+    for mode in ('paper', 'redundant'):
+        log, start, hw, _ = fly(ros_context, generator, hw_sim, controller={'mode': mode})
+        f = figures(log, start)
+        _, alpha_dot, _, _ = log.wing_state_array(start)
+        f['alpha_dot'] = float(np.abs(alpha_dot).max())
+        f['hw_faults'] = hw['faults']
+        out[mode] = f
+        report_row('paper (eq 11-12) vs redundant law, 10-12 m/s preset at 4 Hz',
+                   f'{"law":10} {"":4} | {"DI rms°":>7} {"peak°":>6} | {"SINC rms°":>9} '
+                   f'{"peak°":>6} | {"peak |α̇| rad/s":>15} | faults',
+                   f'{mode:10} {"":4} | {f["di_rms"]:7.3f} {f["di_peak"]:6.3f} | '
+                   f'{f["sinc_rms"]:9.3f} {f["sinc_peak"]:6.3f} | {f["alpha_dot"]:15.1f} | '
+                   f'{f["hw_faults"]}')
+    nominal = 2.0 * math.pi * table1.PRESET_FREQUENCY
+    redundant, paper = out['redundant'], out['paper']
+    assert redundant['alpha_dot'] < 3.0 * nominal, redundant
+    assert redundant['alpha_dot'] < paper['alpha_dot'], out
+    assert redundant['di_rms'] < BOUND_DEG and redundant['sinc_rms'] < BOUND_DEG
+
+
+def test_recorded_run_reads_back_with_the_same_figures(ros_context, tmp_path, report_row):
+    regime = table1.REGIMES[1]
+    generator, hw_sim = regime_parameters(regime, table1.PRESET_FREQUENCY)
+    bag = tmp_path / 'run'
+    log, start, _, report = fly(ros_context, generator, hw_sim, recorder={
+        'bag': str(bag), 'discovery_period': 0.05, 'flush_interval': 0.2})
+    assert report['failed'] is None and report['dropped'] == 0, report
+    read = Log.from_bag(bag)
+    end = read.measured()[0][-1]  # the bag closes after the last sample it received
+    assert end >= log.measured()[0][-1] - 0.01, 'the bag lost more than 10 ms at the end'
+    live, replay = figures(log, start, end), figures(read, start, end)
+    report_row('recorded run: live vs read back from the bag (rosbags)', HEADER,
+               row('live', 4.0, live) + '\n' + row('bag', 4.0, dict(live, **replay)))
+    # Every sample the probe saw in the measuring span is in the bag, with the same values.
+    t_live, wing_live, u_live, _ = log.measured(start, end)
+    t_bag, wing_bag, u_bag, _ = read.measured(start, end)
+    assert np.array_equal(t_live, t_bag)
+    assert np.array_equal(wing_live, wing_bag) and np.array_equal(u_live, u_bag)
+    for key in ('di_rms', 'di_peak', 'sinc_rms', 'sinc_peak', 'speed'):
+        assert replay[key] == pytest.approx(live[key], rel=1e-12, abs=1e-12), key
+    assert rms_deg(wing_bag[:, 0]) > 5.0  # the wings flapped
