@@ -26,6 +26,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.time import Time
@@ -205,7 +206,10 @@ class HwSimNode(Node):
             if isinstance(default, int) and not isinstance(default, bool) \
                     and name.split('.')[0] in GROUPS:
                 default = int(default)
-            values[name] = self.declare_parameter(name, default, descriptor).value
+            try:
+                values[name] = self.declare_parameter(name, default, descriptor).value
+            except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+                raise StartupError(f'parameter {name}: {exc}') from None
         return values
 
     def _on_set_parameters(self, params):
@@ -401,12 +405,19 @@ def main(argv=None):
         return 2
     executor = rclpy.experimental.EventsExecutor()
     executor.add_node(node)
-    signal.signal(signal.SIGTERM, lambda *_: executor.shutdown(timeout_sec=0.0))
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.append(True))
     try:
-        executor.spin()
+        # EventsExecutor.spin() of this rclpy (7.1.6) never runs timers and spins a core
+        # (measured); spin_once in a loop does both right and lets the signal handlers
+        # above end the loop before anything is shut down.
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

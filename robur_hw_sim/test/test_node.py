@@ -184,9 +184,11 @@ def test_invalid_startup_parameter_names_it(ros_context):
 
 
 def test_main_exits_2_on_bad_parameters(capsys):
-    assert main(['--ros-args', '-p', 'geometry.b:=0.05']) == 2
-    err = capsys.readouterr().err
-    assert err.count('\n') == 1 and 'geometry' in err
+    for arg, name in (('geometry.b:=0.05', 'geometry'), ('physics_rate:=100.0', 'physics_rate'),
+                      ('physics_rate:=fast', 'physics_rate')):
+        assert main(['--ros-args', '-p', arg]) == 2
+        err = capsys.readouterr().err
+        assert err.count('\n') == 1 and name in err
 
 
 def test_wall_clock_pacing_never_runs_ahead(ros_context, events_executor):
