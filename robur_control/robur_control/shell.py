@@ -1,4 +1,5 @@
 """main() of both nodes: rclpy init, one EventsExecutor, clean shutdown, exit 2 on bad input."""
+import signal
 import sys
 
 import rclpy
@@ -19,8 +20,14 @@ def run_node(node_class, argv=None):
             return 2
         executor = EventsExecutor()
         executor.add_node(node)
+        stop = []
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: stop.append(True))
         try:
-            executor.spin()
+            # EventsExecutor.spin() of rclpy 7.1.6 ignores the signals and never returns
+            # (and spins a core, as robur_hw_sim measured); spin_once in a loop does not.
+            while not stop and rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:

@@ -323,3 +323,34 @@ def test_lockstep_waits_for_the_joint_state_then_times_out(events_executor, ros_
     finally:
         controller.destroy_node()
         plant.destroy_node()
+
+
+def test_a_change_is_blended_across_windows(events_executor, ros_context, probe):
+    """A new frequency and amplitude: the next window agrees with the last one up to the
+    change and the published motion has no jump in θ or θ̇."""
+    gen = TrajectoryGeneratorNode(context=ros_context, parameter_overrides=params(
+        blend_time=0.2))
+    windows = Recorder(probe, JointTrajectory, '/wing/trajectory')
+    add(events_executor, gen, probe)
+    try:
+        assert spin_until(events_executor, lambda: len(windows.messages) >= 1, timeout=15.0)
+        before = window_from_msg(windows.messages[-1])[0]
+        result = gen.set_parameters([Parameter('frequency', value=5.0),
+                                     Parameter('dihedral_amplitude_deg', value=25.0)])
+        assert all(r.successful for r in result)
+        after = window_from_msg(windows.messages[-1])[0] if spin_until(
+            events_executor, lambda: len(windows.messages) >= 2, timeout=5.0) else None
+        assert after is not None and after.start_ns >= before.start_ns
+        # Dense check of the published curve across the change (θ and θ̇ continuous).
+        t = after.start + np.linspace(0.0, 0.3, 3001)
+        theta, theta_dot, _ = after.evaluate(t)
+        step = t[1] - t[0]
+        assert np.abs(np.diff(theta[0])).max() < 20.0 * step  # |θ̇| < 20 rad/s
+        assert np.abs(np.diff(theta_dot[0])).max() < 1000.0 * step  # |θ̈| < 1000 rad/s²
+        # Until the change starts, the new window repeats the old one.
+        assert np.abs(after.evaluate(after.start)[0] - before.evaluate(after.start)[0]).max() \
+            < 1e-9
+        late = window_from_msg(windows.messages[-1])[0]
+        assert gen.waveform.frequency_at(late.start + 0.3) == pytest.approx(5.0)
+    finally:
+        gen.destroy_node()
