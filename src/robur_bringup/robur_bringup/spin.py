@@ -3,6 +3,8 @@ import contextlib
 import signal
 import time
 
+import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.experimental import EventsExecutor
 from rclpy.task import Future
 
@@ -23,25 +25,32 @@ def stop_on_signals(signals=(signal.SIGINT, signal.SIGTERM)):
             signal.signal(s, h)
 
 
-def spin_nodes(context, nodes, *, stop=None, wall_timeout=None, slice_sec=0.05):
+def spin_nodes(context, nodes, *, stop=None, wall_timeout=None, check_period=0.05):
     """Spin ``nodes`` until SIGINT/SIGTERM, ``stop()`` is true or ``wall_timeout`` passes.
 
-    The executor runs natively for ``slice_sec`` at a time (no Python per event), and the
-    conditions are checked between slices. Returns the executor, already shut down.
+    The EventsExecutor's spin with a timeout does not return while events keep arriving
+    (measured: a lockstep run never came back), so a wall-clock timer on a hidden watch node
+    checks the conditions every ``check_period`` s and completes the future the spin waits for.
     """
     executor = EventsExecutor(context=context)
-    for node in nodes:
-        executor.add_node(node)
-    never = Future()
+    watch = rclpy.create_node('_robur_spin_watch', context=context, enable_rosout=False,
+                              start_parameter_services=False)
+    done = Future()
     deadline = None if wall_timeout is None else time.monotonic() + wall_timeout
     with stop_on_signals() as received:
-        while not received and context.ok():
-            if stop is not None and stop():
-                break
-            if deadline is not None and time.monotonic() >= deadline:
-                break
-            executor.spin_until_future_complete(never, timeout_sec=slice_sec)
-    for node in nodes:
+        def check():
+            if (received or (stop is not None and stop())
+                    or (deadline is not None and time.monotonic() >= deadline)):
+                done.set_result(True)
+
+        watch.create_timer(check_period, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        for node in (*nodes, watch):
+            executor.add_node(node)
+        check()
+        if not done.done():
+            executor.spin_until_future_complete(done)
+    for node in (*nodes, watch):
         executor.remove_node(node)
+    watch.destroy_node()
     executor.shutdown(timeout_sec=1.0)
     return executor

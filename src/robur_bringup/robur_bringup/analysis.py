@@ -1,0 +1,62 @@
+"""Time series of a recorded run and the demo's figures of merit (no rclpy import here).
+
+Tracking error e = θ* − θm per mechanism (/wing/state: front = dihedral, rear = shoulder
+incidence); motor speed and torque and electrical power from /drives/status. Figures are taken
+over the steady part: from ``settle`` s after the drives were first all armed.
+"""
+import math
+
+import numpy as np
+
+MOTORS = ('motor_1', 'motor_2', 'motor_3', 'motor_4')
+
+
+def _stamp(header) -> float:
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def collect(items) -> dict:
+    """Series from (topic, log_time, msg) tuples (see `bagread.messages`)."""
+    wing, drives = [], []
+    for topic, _, msg in items:
+        if topic == '/wing/state':
+            wing.append((_stamp(msg.header), msg.front.theta_desired, msg.front.theta_measured,
+                         msg.rear.theta_desired, msg.rear.theta_measured))
+        elif topic == '/drives/status':
+            d = sorted(msg.drives, key=lambda x: x.name)[:4]
+            if len(d) == 4:
+                drives.append((_stamp(msg.header), *[x.velocity for x in d],
+                               *[x.torque for x in d], sum(x.electrical_power for x in d),
+                               float(all(x.armed for x in d))))
+    w = np.array(sorted(wing), dtype=float).reshape(-1, 5)
+    dr = np.array(sorted(drives), dtype=float).reshape(-1, 11)
+    return {'t_wing': w[:, 0], 'front_desired': w[:, 1], 'front_measured': w[:, 2],
+            'rear_desired': w[:, 3], 'rear_measured': w[:, 4],
+            't_drives': dr[:, 0], 'speed': dr[:, 1:5], 'torque': dr[:, 5:9],
+            'power': dr[:, 9], 'armed': dr[:, 10] > 0.5}
+
+
+def armed_time(series) -> float:
+    """Time the four drives were first all armed (nan if never)."""
+    armed = series['armed']
+    return float(series['t_drives'][np.argmax(armed)]) if armed.any() else math.nan
+
+
+def figures(series, mass: float, settle: float = 0.5) -> dict:
+    """RMS/peak tracking error per DOF (rad), peak |speed| (rad/s), |torque| (N·m), mean P."""
+    t0 = armed_time(series) + settle
+    if math.isnan(t0):
+        raise ValueError('the drives were never armed in this recording')
+    w = series['t_wing'] >= t0
+    d = series['t_drives'] >= t0
+    if not w.any() or not d.any():
+        raise ValueError(f'no samples after t = {t0:.3f} s (drives armed + {settle} s)')
+    out = {'from': t0, 'to': float(max(series['t_wing'][-1], series['t_drives'][-1]))}
+    for dof, key in (('dihedral', 'front'), ('shoulder_incidence', 'rear')):
+        err = series[f'{key}_desired'][w] - series[f'{key}_measured'][w]
+        out[dof] = {'rms': float(np.sqrt(np.mean(err ** 2))), 'peak': float(np.max(np.abs(err)))}
+    out['peak_speed'] = float(np.max(np.abs(series['speed'][d])))
+    out['peak_torque'] = float(np.max(np.abs(series['torque'][d])))
+    out['mean_power'] = float(np.mean(series['power'][d]))
+    out['w_per_kg'] = out['mean_power'] / mass
+    return out
