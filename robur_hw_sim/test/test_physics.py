@@ -173,3 +173,11 @@ def test_fast_path_equals_the_reference_path():
     # Same algorithm, operations ordered differently: equal to rounding.
     for x, y in ((a.q, b.q), (a.p, b.p), (a.u, b.u), ([a.e_elec, a.e_aero], [b.e_elec, b.e_aero])):
         assert x == pytest.approx(y, rel=1e-10, abs=1e-12)
+
+
+def test_lossless_drives_put_their_electrical_energy_into_motion():
+    """R, friction, gear loss and aero off: the bus energy becomes kinetic (+ magnetic)."""
+    lossless_plant, sup, _, _ = crank_run(1.0, aero=False, drive=LOSSLESS)
+    assert sup.faults == [0] * 4 and lossless_plant.e_copper == 0.0
+    assert lossless_plant.e_friction == pytest.approx(0.0, abs=1e-12)
+    assert abs(lossless_plant.energy_residual()) < 0.01 * lossless_plant.kinetic_energy
