@@ -27,12 +27,16 @@ U/w ≈ 2-3 times the resistance, and lifting the weight at every section adds t
 β-term's work.
 
 Defaults: the paper's 0.5 kg bird and DESIGN.md's check case (0.8 m span, 0.2 m²
-for both wings, so one wing 0.4 m × 0.1 m², elliptic chord).
+for both wings, so one wing 0.4 m × 0.1 m², elliptic chord). At 10 m/s, 4 Hz, ±25°,
+trimmed: 7.8 W for both wings and 0.98 N·m peak per root with the elliptic chord,
+9.9 W and 1.21 N·m with a rectangular one (DESIGN.md's ~11 W, ~1.3 N·m: it puts
+more area outboard); without forward speed about 1.4 W.
 """
 import math
 from dataclasses import dataclass
 
 G = 9.81
+PLANFORMS = ('elliptic', 'rectangular')
 
 
 @dataclass(frozen=True)
@@ -50,6 +54,7 @@ class AeroParams:
     pitch_axis: float = 0.25     # incidence axis, fraction of chord from the leading edge
     mean_pitch: float = 0.1446   # rad, β0 = 8.3°: ``trim_mean_pitch`` at 10 m/s, 4 Hz, ±25°
     strips: int = 8
+    planform: str = 'elliptic'   # chord distribution: 'elliptic' or 'rectangular'
     mass: float = 0.5            # kg, the bird (for the trim)
 
     @property
@@ -70,10 +75,21 @@ class AeroParams:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f'aero parameter {name} must be finite and ≥ 0, got {value!r}')
+        if self.planform not in PLANFORMS:
+            raise ValueError(f'aero parameter planform must be one of {PLANFORMS}, '
+                             f'got {self.planform!r}')
         if not (self.pitch_axis <= 1.0 and abs(self.mean_pitch) < 0.5 * math.pi):
             raise ValueError('aero parameters: pitch_axis must be ≤ 1 (fraction of chord) and '
                              '|mean_pitch| < π/2')
         return self
+
+
+def chord(params, r):
+    """Chord (m) at span station r of one wing of area ``area``/2 and length ``span``/2."""
+    semi = 0.5 * params.span
+    if params.planform == 'rectangular':
+        return 0.5 * params.area / semi
+    return 4.0 * (0.5 * params.area) / (math.pi * semi) * math.sqrt(1.0 - (r / semi) ** 2)
 
 
 class WingAero:
@@ -82,14 +98,13 @@ class WingAero:
     def __init__(self, params):
         self.params = params.validate()
         semi = 0.5 * params.span
-        root_chord = 4.0 * (0.5 * params.area) / (math.pi * semi)   # elliptic planform
         n = int(params.strips)
         dr = semi / n
-        # Midpoint strips: (r, c, c dr, r c dr, c² dr, c³ dr).
+        # Midpoint strips: (r, c dr, r c dr, c² dr, c³ dr).
         self._strips = []
         for j in range(n):
             r = (j + 0.5) * dr
-            c = root_chord * math.sqrt(1.0 - (r / semi) ** 2)
+            c = chord(params, r)
             self._strips.append((r, c * dr, r * c * dr, c * c * dr, c * c * c * dr))
         self._half_rho = 0.5 * params.air_density
         self._k_induced = 1.0 / (math.pi * params.oswald * params.aspect_ratio)

@@ -181,3 +181,14 @@ def test_lossless_drives_put_their_electrical_energy_into_motion():
     assert sup.faults == [0] * 4 and lossless_plant.e_copper == 0.0
     assert lossless_plant.e_friction == pytest.approx(0.0, abs=1e-12)
     assert abs(lossless_plant.energy_residual()) < 0.01 * lossless_plant.kinetic_energy
+
+
+def test_rectangular_planform_is_closest_to_design_estimate():
+    amplitude = math.radians(25.0)
+    params = AeroParams(planform='rectangular')
+    beta0 = trim_mean_pitch(params, amplitude, 4.0)
+    rect = cycle_average(WingAero(replace(params, mean_pitch=beta0)), amplitude, 4.0)
+    assert rect['power'] == pytest.approx(11.0, rel=0.25)
+    assert rect['peak_moment'] == pytest.approx(1.3, rel=0.25)
+    with pytest.raises(ValueError, match='planform'):
+        AeroParams(planform='delta').validate()

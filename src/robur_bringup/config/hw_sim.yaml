@@ -47,6 +47,7 @@ hw_sim:
     aero.pitch_axis: 0.25
     aero.mean_pitch: 0.1446
     aero.strips: 8
+    aero.planform: elliptic
     aero.mass: 0.5
     inertia.wing_flap: 0.0013
     inertia.wing_pitch: 0.00023
