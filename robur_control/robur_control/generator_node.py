@@ -36,7 +36,8 @@ from robur_control.waveforms import ManoeuvreError, Periodic, PhaseClock
 
 # Parameters that may change at run time; each change is validated and blended.
 _RUNTIME = [
-    ('waveform', 'sinusoid', f'waveform kind: one of {KINDS}', None),
+    ('waveform', 'quasi_sinusoid', f'waveform kind: one of {KINDS} (quasi_sinusoid: the '
+     'mechanism\'s own stroke at constant crank rate, eq 8)', None),
     ('frequency', 4.0, 'wing-beat frequency (Hz)', (0.1, 20.0)),
     ('dihedral_amplitude_deg', 20.0, 'dihedral semi-amplitude (degrees)', (0.0, 90.0)),
     ('shoulder_incidence_amplitude_deg', 5.0, 'shoulder incidence semi-amplitude (degrees)',
@@ -65,6 +66,8 @@ _RUNTIME = [
 ]
 # The parameters a refusal names, per waveform kind.
 _NAMES = {
+    'quasi_sinusoid':
+        'dihedral_amplitude_deg/shoulder_incidence_amplitude_deg/*_offset_deg/frequency',
     'sinusoid': 'dihedral_amplitude_deg/shoulder_incidence_amplitude_deg/*_offset_deg/frequency',
     'fourier': 'fourier_*_deg/*_offset_deg/frequency',
     'spline': 'spline_phases/spline_*_deg/frequency',
@@ -137,7 +140,7 @@ class TrajectoryGeneratorNode(Node):
         try:
             if p['flight_speed'] > 0.0:
                 p.update(regime_parameters(p['flight_speed'])[1])
-            target = target_from(p, t0)
+            target = target_from(p, t0, self.geometry)
         except ManoeuvreError as error:
             raise ValueError(f'manoeuvre_file: {error}') from None
         except ValueError as error:

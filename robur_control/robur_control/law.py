@@ -104,7 +104,7 @@ class MechanismLaw:
              phi_measured, stroke_phase=None):
         """Advance one tick; returns a ``Command``.
 
-        stroke_phase: ψ of θ* (``stroke_phase``), or None for no crank phase lock.
+        stroke_phase: ψ of θ* (``window.stroke_phase``), or None for no crank phase lock.
         """
         c, dt = self.c, self.c.period
         _, j_alpha, j_phi = self.g.theta_jacobian_scalar(
@@ -119,7 +119,7 @@ class MechanismLaw:
         if c.mode == 'redundant':
             alpha_dot_0 = TWO_PI * frequency
             if stroke_phase is not None:
-                # θ ≈ −(b/a) sin ϕ sin α: θ* = mid + A sin ψ wants α = ψ + π (ϕ > 0) or ψ.
+                # θ ≈ −(b/a) sin ϕ sin α: θ* ≈ mid + A sin ψ wants α = ψ + π (ϕ > 0) or ψ.
                 target = stroke_phase + (math.pi if self.phi >= 0.0 else 0.0)
                 alpha_dot_0 += c.k_alpha * math.remainder(target - self.alpha, TWO_PI)
             residual = theta_dot_c - j_alpha * alpha_dot_0 - j_phi * phi_dot_0
@@ -162,13 +162,6 @@ class MechanismLaw:
         alpha_dot = 0.5 * (u1_dot + u2_dot)
         phi_dot = (0.5 * (u2_dot - u1_dot) - j_alpha * alpha_dot) / (1.0 + j_phi)
         return alpha_dot, phi_dot, speed_sat, accel_sat
-
-
-def stroke_phase(theta_star, theta_dot_star, mid, frequency):
-    """ψ with θ* ≈ mid + A sin ψ: atan2(θ* − mid, θ̇*/2πf); None when f = 0 (no beat)."""
-    if frequency <= 0.0:
-        return None
-    return math.atan2(theta_star - mid, theta_dot_star / (TWO_PI * frequency))
 
 
 def _motor_speeds(alpha_dot, phi_dot, j_alpha, j_phi):

@@ -12,23 +12,30 @@ import numpy as np
 
 from robur_kinematics import (PRESET_FREQUENCY, preset_semi_amplitude, rear_for_incidence,
                               regime_for_speed)
-from robur_control.waveforms import (FourierShape, Manoeuvre, SinusoidShape, SplineShape,
-                                     load_manoeuvre)
+from robur_control.waveforms import (FourierShape, Manoeuvre, QuasiSinusoidShape, SinusoidShape,
+                                     SplineShape, load_manoeuvre)
 
-KINDS = ('sinusoid', 'fourier', 'spline', 'manoeuvre')
+KINDS = ('quasi_sinusoid', 'sinusoid', 'fourier', 'spline', 'manoeuvre')
 DEG = math.pi / 180.0
 _ALPHA = np.linspace(0.0, 2.0 * math.pi, 361)
 _SAMPLES = 721
 
 
-def target_from(p, t0):
-    """Blend target for parameter dict ``p`` starting at t0 (s). Raises ValueError with a reason."""
+def target_from(p, t0, geometry):
+    """Blend target for parameter dict ``p`` starting at t0 (s). Raises ValueError with a reason.
+
+    ``quasi_sinusoid`` is the mechanism's own stroke (eq 8, ``geometry``), its incidence
+    scaled by ``incidence_gear_ratio``; ``sinusoid`` a pure sine per DOF.
+    """
     kind = p['waveform']
     offsets = (p['dihedral_offset_deg'] * DEG, p['shoulder_incidence_offset_deg'] * DEG)
-    if kind == 'sinusoid':
-        shape = SinusoidShape((p['dihedral_amplitude_deg'] * DEG,
-                               p['shoulder_incidence_amplitude_deg'] * DEG), offsets,
-                              (0.0, p['incidence_phase_lag_deg'] * DEG))
+    amplitudes = (p['dihedral_amplitude_deg'] * DEG, p['shoulder_incidence_amplitude_deg'] * DEG)
+    lags = (0.0, p['incidence_phase_lag_deg'] * DEG)
+    if kind == 'quasi_sinusoid':
+        shape = QuasiSinusoidShape(geometry, amplitudes, offsets, lags,
+                                   (1.0, abs(p['incidence_gear_ratio'])))
+    elif kind == 'sinusoid':
+        shape = SinusoidShape(amplitudes, offsets, lags)
     elif kind == 'fourier':
         cos = [p['fourier_dihedral_cos_deg'], p['fourier_incidence_cos_deg']]
         sin = [p['fourier_dihedral_sin_deg'], p['fourier_incidence_sin_deg']]
@@ -51,7 +58,7 @@ def regime_parameters(speed):
     """Table 1 preset for ``speed`` (m/s): (regime, parameter updates). ValueError between bands."""
     regime = regime_for_speed(speed)
     return regime, {
-        'waveform': 'sinusoid', 'frequency': PRESET_FREQUENCY,
+        'waveform': 'quasi_sinusoid', 'frequency': PRESET_FREQUENCY,
         'dihedral_amplitude_deg': math.degrees(preset_semi_amplitude(regime, 'dihedral')),
         'shoulder_incidence_amplitude_deg':
             math.degrees(preset_semi_amplitude(regime, 'shoulder_incidence')),

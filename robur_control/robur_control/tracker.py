@@ -20,9 +20,9 @@ import numpy as np
 
 from robur_kinematics import rear_for_incidence
 from robur_control.blend import Transition
-from robur_control.law import MechanismLaw, stroke_phase
+from robur_control.law import MechanismLaw
 from robur_control.waveforms import Constant
-from robur_control.window import NS, Window
+from robur_control.window import NS, Window, stroke_phase
 
 STATES = ('waiting_for_joint_states', 'waiting_for_trajectory', 'tracking', 'resting')
 MEASUREMENTS = ('wing_encoders', 'motor_angles')
@@ -109,7 +109,7 @@ class Tracker:
         # Per window, not per tick: ϕd from max |θ*| (eq 8 inverse) and the beat frequency.
         mech.phi_desired = tuple(float(p) for p in self.g.phase_for_amplitude(mech.max_abs()))
         mech.frequency = (mech.beat_frequency(0), mech.beat_frequency(1))
-        mech.mid = tuple(0.5 * (mech.positions.max(axis=1) + mech.positions.min(axis=1)))
+        mech.phase_tables = (mech.phase_table(0), mech.phase_table(1))
         if self.window is None or mech.start_ns > self.window.start_ns:
             self.previous = self.window
         self.window = mech
@@ -149,11 +149,11 @@ class Tracker:
             self.phi_desired = tuple(phi for _, phi, _ in measured)
             self.state = STATES[1]
         self._update_state(t, t_ns)
-        theta_star, theta_next, theta_dot, frequency, phi_desired, mid = self._reference(t, t_ns)
+        theta_star, theta_next, theta_dot, frequency, phi_desired, tables = self._reference(t,
+                                                                                            t_ns)
         commands = [law.step(theta_star[i], theta_next[i], phi_desired[i], frequency[i],
                              measured[i][0], measured[i][1],
-                             None if mid is None else
-                             stroke_phase(theta_star[i], theta_dot[i], mid[i], frequency[i]))
+                             None if tables is None else stroke_phase(tables[i], t))
                     for i, law in enumerate(self.laws)]
         self.last = Tick(commands, theta_star, theta_dot, [m[0] for m in measured], phi_desired,
                          'rest' if self.state == 'resting' else self.law_config.mode)
@@ -192,8 +192,8 @@ class Tracker:
         self.state = 'resting'
 
     def _reference(self, t, t_ns):
-        """θ*(t), θ*(t + Δt), θ̇*(t), f, ϕd per mechanism, and the window's stroke mid-angles
-        (None outside tracking: no crank phase lock), for the state in force."""
+        """θ*(t), θ*(t + Δt), θ̇*(t), f, ϕd per mechanism, and the window's stroke-phase
+        tables (None outside tracking: no crank phase lock), for the state in force."""
         times = np.array([t, t + self.dt])
         if self.state == STATES[1]:
             theta = self.hold.values
@@ -219,7 +219,7 @@ class Tracker:
             if w >= 1.0:
                 self.blend_from = None
         self.phi_desired, self.frequency = phi_desired, frequency
-        return theta, theta_next, theta_dot, frequency, phi_desired, window.mid
+        return theta, theta_next, theta_dot, frequency, phi_desired, window.phase_tables
 
 
 def _weight(tau):

@@ -91,6 +91,37 @@ class SinusoidShape:
             -TWO_PI ** 2 * self.amplitude * s))
 
 
+class QuasiSinusoidShape:
+    """The mechanism's own stroke at constant crank rate and phase (eq 8), per DOF.
+
+    y_i(p) = offset_i + k_i θ(2π(p − lag_i/2π) + π, ϕ_i), ϕ_i = phase_for_amplitude(A_i / k_i):
+    what the mechanism flies with α̇ = 2πf and ϕ = ϕd, so the motors turn at the ideal
+    u̇ = α̇(1 ∓ Jα) instead of the extra speed a pure sinusoid costs. Extremes ±A_i
+    (eq 7); skewed in time, θ = 0 where sin α = (b/L) sin ϕ. k_i scales a DOF driven
+    through gears (the incidence: the gear ratio). y' = 2π k Jα, y'' = (2π)² k θαα.
+    ValueError (from ``phase_for_amplitude``) beyond the mechanism's reach.
+    """
+
+    def __init__(self, geometry, amplitude, offset=(0.0, 0.0), lag=(0.0, 0.0), ratio=(1.0, 1.0)):
+        self.g = geometry
+        self.ratio = np.asarray(ratio, dtype=float).reshape(2, 1)
+        amplitude = np.asarray(amplitude, dtype=float).reshape(2, 1)
+        self.phi = np.asarray(geometry.phase_for_amplitude(amplitude / self.ratio)).reshape(2, 1)
+        self.offset = np.asarray(offset, dtype=float).reshape(2, 1)
+        self.lag = np.asarray(lag, dtype=float).reshape(2, 1)
+
+    def __call__(self, p):
+        p = np.asarray(p, dtype=float)
+        alpha = TWO_PI * p.ravel()[None, :] - self.lag + math.pi
+        phi = np.broadcast_to(self.phi, alpha.shape)
+        theta, j_alpha, _ = self.g.theta_jacobian(alpha, phi)
+        theta_aa = self.g.hessian(alpha, phi)[0]
+        shape = (2,) + p.shape
+        return tuple(x.reshape(shape) for x in (
+            self.offset + self.ratio * theta, TWO_PI * self.ratio * j_alpha,
+            TWO_PI ** 2 * self.ratio * theta_aa))
+
+
 class FourierShape:
     """y_i(p) = c_i + Σ_k a_ik cos(2πkp) + b_ik sin(2πkp), k = 1..K.
 

@@ -76,21 +76,50 @@ class Window:
         """(2,) max |θ*| over the window: the paper's ϕd comes from it (eq 8 inverse)."""
         return np.abs(self.positions).max(axis=1)
 
-    def beat_frequency(self, dof):
-        """Wing-beat frequency (Hz) of one joint from its stroke reversals (θ̇ = 0), 0 if still."""
+    def reversals(self, dof):
+        """Stroke reversal times (s from the start, θ̇* = 0 interpolated) and whether each is a
+        maximum of θ*; empty if the joint is still."""
         theta, velocity = self.positions[dof], self.velocities[dof]
         if np.ptp(theta) < _STILL:
-            return 0.0
+            return np.zeros(0), np.zeros(0, dtype=bool)
         crossing = np.nonzero(np.signbit(velocity[:-1]) != np.signbit(velocity[1:]))[0]
-        if crossing.size < 2:
-            return 0.0
         v0, v1 = velocity[crossing], velocity[crossing + 1]
         t0, t1 = self.times[crossing], self.times[crossing + 1]
-        reversals = t0 + (t1 - t0) * v0 / np.where(v0 == v1, 1.0, v0 - v1)
+        return t0 + (t1 - t0) * v0 / np.where(v0 == v1, 1.0, v0 - v1), v0 > 0.0
+
+    def beat_frequency(self, dof):
+        """Wing-beat frequency (Hz) of one joint from its stroke reversals, 0 if still."""
+        reversals = self.reversals(dof)[0]
+        if reversals.size < 2:
+            return 0.0
         cycles = (reversals.size - 1) // 2
         if cycles == 0:
             return 0.5 / (reversals[1] - reversals[0])
         return cycles / (reversals[2 * cycles] - reversals[0])
+
+    def phase_table(self, dof):
+        """(times, ψ) for ``stroke_phase``: ψ = π/2 at each maximum of θ*, 3π/2 (mod 2π) at
+        each minimum, unwrapped, extended by one beat at each end; None if no beat."""
+        times, is_max = self.reversals(dof)
+        frequency = self.beat_frequency(dof)
+        if times.size < 2 or frequency <= 0.0:
+            return None
+        psi = np.where(is_max, 0.5 * math.pi, 1.5 * math.pi)
+        psi = psi[0] + np.concatenate([[0.0], np.cumsum(np.mod(np.diff(psi), 2 * math.pi))])
+        beat = 1.0 / frequency
+        times = np.concatenate([[times[0] - beat], times, [times[-1] + beat]]) + self.start
+        psi = np.concatenate([[psi[0] - 2 * math.pi], psi, [psi[-1] + 2 * math.pi]])
+        return times.tolist(), psi.tolist()
+
+
+def stroke_phase(table, t):
+    """ψ(t), linear between stroke reversals: θ* ≈ mid + A sin ψ with extremes where the
+    mechanism has cos α = 0; None without a beat. Exact for eq (8)'s quasi-sinusoid."""
+    if table is None:
+        return None
+    times, psi = table
+    i = min(max(bisect.bisect_right(times, t) - 1, 0), len(times) - 2)
+    return psi[i] + (psi[i + 1] - psi[i]) * (t - times[i]) / (times[i + 1] - times[i])
 
 
 def sample(waveform, start_ns, sample_period_ns, count):

@@ -17,7 +17,8 @@ from types import SimpleNamespace  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from robur_control.law import LawConfig, MechanismLaw, stroke_phase  # noqa: E402
+from robur_control.law import LawConfig, MechanismLaw  # noqa: E402
+from robur_control.window import sample, stroke_phase  # noqa: E402
 
 TICK = 1e-3
 
@@ -30,8 +31,8 @@ def run(geometry, waveform, seconds, config=LawConfig(), start=None):
     """
     n = int(round(seconds / TICK))
     t = np.arange(n + 1) * TICK
-    theta_star, theta_dot_star = (x[0] for x in waveform.evaluate(t)[:2])
-    mid = 0.5 * (theta_star.max() + theta_star.min())
+    theta_star = waveform.evaluate(t)[0][0]
+    phases = sample(waveform, 0, round(TICK * 1e9), n + 1).phase_table(0)
     phi_d = float(geometry.phase_for_amplitude(np.abs(theta_star).max()))
     frequency = waveform.frequency_at(0.0)
     alpha, phi = start if start is not None else (math.pi, phi_d)
@@ -42,7 +43,7 @@ def run(geometry, waveform, seconds, config=LawConfig(), start=None):
     out['saturated'] = np.zeros(n, dtype=bool)
     for k in range(n):
         cmd = law.step(theta_star[k], theta_star[k + 1], phi_d, frequency, theta_m, phi_m,
-                       stroke_phase(theta_star[k], theta_dot_star[k], mid, frequency))
+                       stroke_phase(phases, t[k]))
         theta_m, phi_m = float(geometry.theta(cmd.alpha, cmd.phi)), cmd.phi
         for key in out.keys() - {'saturated'}:
             out[key][k] = theta_star[k + 1] - theta_m if key == 'error' else getattr(cmd, key)

@@ -6,7 +6,8 @@ import pytest
 
 from robur_kinematics import DEFAULT_GEOMETRY, REGIMES, semi_amplitude_range
 from robur_control.law import LawConfig, MechanismLaw
-from robur_control.waveforms import FourierShape, Periodic, PhaseClock, SinusoidShape
+from robur_control.waveforms import (FourierShape, Periodic, PhaseClock, QuasiSinusoidShape,
+                                     SinusoidShape)
 
 F = 4.0
 BEAT = 1.0 / F
@@ -39,6 +40,21 @@ def test_quasi_sinusoid_at_the_largest_table1_amplitude_is_tracked(plant):
     result = plant.run(DEFAULT_GEOMETRY, sinusoid(largest_reachable_table1_amplitude()), 5 * BEAT)
     assert plant.rms_deg(result['error'][after_first_beat(result)]) < 0.05
     assert not result['saturated'][after_first_beat(result)].any()
+
+
+def test_the_mechanisms_own_quasi_sinusoid_needs_only_the_ideal_motor_speed(plant):
+    """eq (8): θ(α(t), ϕd) at α̇ = 2πf is flown at constant rates, u̇ = α̇(1 ∓ Jα)."""
+    amplitude = largest_reachable_table1_amplitude()
+    wave = Periodic(QuasiSinusoidShape(DEFAULT_GEOMETRY, (amplitude, 0.0)), PhaseClock(F))
+    result = plant.run(DEFAULT_GEOMETRY, wave, 5 * BEAT)
+    steady = after_first_beat(result)
+    assert plant.rms_deg(result['error'][steady]) < 0.01
+    phi = DEFAULT_GEOMETRY.phase_for_amplitude(amplitude)
+    ideal = 2 * math.pi * F * (1 + np.abs(DEFAULT_GEOMETRY.jacobian(
+        np.linspace(0, 2 * math.pi, 721), phi)[0]).max())
+    peak = max(np.abs(result['u1_dot'][steady]).max(), np.abs(result['u2_dot'][steady]).max())
+    assert peak == pytest.approx(ideal, rel=0.02)
+    assert np.ptp(result['alpha_dot'][steady]) < 0.05 * 2 * math.pi * F
 
 
 def test_asymmetric_two_harmonic_waveform_is_tracked(plant):

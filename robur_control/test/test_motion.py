@@ -14,14 +14,15 @@ BASE = dict(waveform='sinusoid', frequency=4.0, dihedral_amplitude_deg=20.0,
             fourier_dihedral_cos_deg=[0.0], fourier_dihedral_sin_deg=[20.0],
             fourier_incidence_cos_deg=[5.0], fourier_incidence_sin_deg=[0.0],
             spline_phases=[0.0, 0.3, 0.5, 0.8], spline_dihedral_deg=[0.0, 20.0, 0.0, -20.0],
-            spline_incidence_deg=[0.0, 5.0, 0.0, -5.0], manoeuvre_file='', manoeuvre_loop=False)
+            spline_incidence_deg=[0.0, 5.0, 0.0, -5.0], manoeuvre_file='', manoeuvre_loop=False,
+            incidence_gear_ratio=1.0)
 LIMITS = dict(geometry=G, gear_mode='direct', gear_ratio=1.0, max_motor_speed=80.0,
               max_phi=math.radians(74.0))
 
 
-@pytest.mark.parametrize('kind', ['sinusoid', 'fourier', 'spline'])
+@pytest.mark.parametrize('kind', ['quasi_sinusoid', 'sinusoid', 'fourier', 'spline'])
 def test_periodic_kinds_build_and_are_flyable(kind):
-    shape, frequency = target_from(dict(BASE, waveform=kind), 0.0)
+    shape, frequency = target_from(dict(BASE, waveform=kind), 0.0, G)
     assert frequency == 4.0
     y = shape(np.linspace(0.0, 1.0, 101))[0]
     assert np.abs(y[0]).max() == pytest.approx(math.radians(20.0), rel=0.1)
@@ -31,14 +32,14 @@ def test_periodic_kinds_build_and_are_flyable(kind):
 def test_manoeuvre_kind_reads_the_file(tmp_path):
     path = tmp_path / 'm.csv'
     path.write_text('time,dihedral_deg,shoulder_incidence_deg\n0,0,0\n0.5,20,2\n1,0,0\n')
-    target = target_from(dict(BASE, waveform='manoeuvre', manoeuvre_file=str(path)), 2.0)
+    target = target_from(dict(BASE, waveform='manoeuvre', manoeuvre_file=str(path)), 2.0, G)
     assert isinstance(target, Manoeuvre) and target.t_start == 2.0
     assert refusal(target, **LIMITS) is None
 
 
 def test_fourier_lists_must_agree():
     with pytest.raises(ValueError, match='same, non-zero length'):
-        target_from(dict(BASE, waveform='fourier', fourier_dihedral_sin_deg=[20.0, 3.0]), 0.0)
+        target_from(dict(BASE, waveform='fourier', fourier_dihedral_sin_deg=[20.0, 3.0]), 0.0, G)
 
 
 def test_table1_presets_are_the_middle_of_the_peak_to_peak_ranges():
@@ -47,7 +48,7 @@ def test_table1_presets_are_the_middle_of_the_peak_to_peak_ranges():
     assert updates['dihedral_amplitude_deg'] == pytest.approx((30.0 + 65.0) / 4)
     assert updates['frequency'] == 4.0
     for speed in (7.0, 11.0, 18.0):
-        target = target_from(dict(BASE, **regime_parameters(speed)[1]), 0.0)
+        target = target_from(dict(BASE, **regime_parameters(speed)[1]), 0.0, G)
         assert refusal(target, **LIMITS) is None
     for speed in (9.0, 14.0, 5.0, 21.0):
         with pytest.raises(ValueError):
@@ -55,9 +56,14 @@ def test_table1_presets_are_the_middle_of_the_peak_to_peak_ranges():
 
 
 def test_refusals_say_why():
-    beyond = target_from(dict(BASE, dihedral_amplitude_deg=40.0), 0.0)
+    beyond = target_from(dict(BASE, dihedral_amplitude_deg=40.0), 0.0, G)
     assert 'beyond the reach' in refusal(beyond, **LIMITS)
-    fast = target_from(dict(BASE, frequency=12.0), 0.0)
+    fast = target_from(dict(BASE, frequency=12.0), 0.0, G)
     assert 'max_motor_speed' in refusal(fast, **LIMITS)
-    rear = target_from(dict(BASE, shoulder_incidence_amplitude_deg=10.0), 0.0)
+    rear = target_from(dict(BASE, shoulder_incidence_amplitude_deg=10.0), 0.0, G)
     assert refusal(rear, **dict(LIMITS, gear_ratio=0.25)).startswith('rear mechanism')
+
+
+def test_quasi_sinusoid_beyond_reach_is_refused_with_the_reason():
+    with pytest.raises(ValueError, match='beyond reach'):
+        target_from(dict(BASE, waveform='quasi_sinusoid', dihedral_amplitude_deg=40.0), 0.0, G)

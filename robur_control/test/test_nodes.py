@@ -110,7 +110,7 @@ def test_regime_service_and_refusals(events_executor, ros_context, probe):
         assert gen.get_parameter('flight_speed').value == 11.0  # nothing changed
         gen.set_parameters([Parameter('flight_speed', value=0.0)])
         beyond = gen.set_parameters([Parameter('dihedral_amplitude_deg', value=60.0)])[0]
-        assert not beyond.successful and 'beyond the reach' in beyond.reason
+        assert not beyond.successful and 'beyond reach' in beyond.reason
         fast = gen.set_parameters([Parameter('frequency', value=15.0)])[0]
         assert not fast.successful and 'max_motor_speed' in fast.reason
         assert gen.get_parameter('dihedral_amplitude_deg').value == 20.0  # not clipped

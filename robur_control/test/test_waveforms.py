@@ -4,8 +4,10 @@ import math
 import numpy as np
 import pytest
 
+from robur_kinematics import DEFAULT_GEOMETRY
 from robur_control.waveforms import (Constant, FourierShape, Manoeuvre, ManoeuvreError, Periodic,
-                                     PhaseClock, SinusoidShape, SplineShape, load_manoeuvre)
+                                     PhaseClock, QuasiSinusoidShape, SinusoidShape, SplineShape,
+                                     load_manoeuvre)
 
 T = np.linspace(0.0, 1.0, 4001)
 
@@ -16,6 +18,8 @@ def numeric_derivatives(waveform, t, h=1e-5):
 
 
 WAVEFORMS = {
+    'quasi-sinusoid': Periodic(QuasiSinusoidShape(DEFAULT_GEOMETRY, (0.4, 0.1), (0.0, 0.02),
+                                                  (0.0, 0.5), (1.0, 2.0)), PhaseClock(4.0)),
     'sinusoid': Periodic(SinusoidShape((0.4, 0.1), (0.05, 0.02), (0.0, 0.5)), PhaseClock(4.0)),
     'fourier': Periodic(FourierShape((0.0, 0.01), [[0.05, 0.02], [0.0, 0.01]],
                                      [[0.4, 0.08], [0.1, 0.0]]), PhaseClock(3.5)),
@@ -46,7 +50,7 @@ def test_scalar_time_gives_one_value_per_dof():
     assert y.shape == (2,)
 
 
-@pytest.mark.parametrize('name', ['sinusoid', 'fourier', 'spline'])
+@pytest.mark.parametrize('name', ['quasi-sinusoid', 'sinusoid', 'fourier', 'spline'])
 def test_periodic_waveforms_repeat_every_beat(name):
     waveform = WAVEFORMS[name]
     period = 1.0 / waveform.frequency_at(0.0)
@@ -71,6 +75,20 @@ def test_asymmetric_strokes(name):
     y = waveform.evaluate(t)[0][0]
     upstroke = ((t[np.argmax(y)] - t[np.argmin(y)]) % period) / period
     assert abs(upstroke - 0.5) > 0.05
+
+
+def test_quasi_sinusoid_is_the_mechanism_at_constant_crank_rate():
+    """eq (8): extremes ±A at cos α = 0, skewed (θ = 0 off the quarter points)."""
+    g = DEFAULT_GEOMETRY
+    shape = QuasiSinusoidShape(g, (0.4, 0.1), ratio=(1.0, 2.0))
+    p = np.linspace(0.0, 1.0, 4001)[:-1]
+    y = shape(p)[0]
+    assert y[0].max() == pytest.approx(0.4, abs=1e-6) and y[0].min() == pytest.approx(-0.4, abs=1e-6)
+    assert y[1].max() == pytest.approx(0.1, abs=1e-6)
+    phi = g.phase_for_amplitude(0.4)
+    assert y[0] == pytest.approx(g.theta(2 * math.pi * p + math.pi, phi))
+    rising_zero = p[np.argmin(np.abs(y[0][:1000]))]
+    assert abs(rising_zero) > 1e-3 or abs(y[0][0]) > 1e-3  # not a pure sine through 0 at p = 0
 
 
 def test_spline_passes_through_its_waypoints():

@@ -92,3 +92,15 @@ def test_scalar_path_matches_the_vector_one():
         got, got_dot = window.at(t)
         assert got == pytest.approx(theta.tolist(), abs=1e-13)
         assert got_dot == pytest.approx(theta_dot.tolist(), abs=1e-10)
+
+
+def test_stroke_phase_is_the_sine_phase_between_reversals():
+    from robur_control.window import stroke_phase
+    window = sample(wave(), 0, 5 * PERIOD_NS, 101)
+    table = window.phase_table(0)
+    for t in (0.0, 0.01, 0.1, 0.2, 0.37, 0.5):
+        psi = stroke_phase(table, t)
+        assert math.remainder(psi - 2 * math.pi * 4.0 * t, 2 * math.pi) == pytest.approx(0.0,
+                                                                                      abs=1e-4)
+    still = sample(Periodic(SinusoidShape((0.0, 0.0)), PhaseClock(4.0)), 0, PERIOD_NS, 300)
+    assert still.phase_table(0) is None and stroke_phase(None, 0.1) is None

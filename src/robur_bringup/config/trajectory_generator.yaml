@@ -15,7 +15,8 @@ trajectory_generator:
     incidence_gear_ratio: 1.0
     max_motor_speed: 80.0       # rad/s: requests needing more are refused
     max_phi_deg: 74.0
-    waveform: sinusoid          # sinusoid | fourier | spline | manoeuvre
+    waveform: quasi_sinusoid    # quasi_sinusoid (the mechanism's own stroke, eq 8) | sinusoid
+                                # | fourier | spline | manoeuvre
     frequency: 4.0              # Hz
     dihedral_amplitude_deg: 20.0
     shoulder_incidence_amplitude_deg: 5.0
