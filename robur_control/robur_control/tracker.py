@@ -85,6 +85,9 @@ class Tracker:
         self.rest_frequency = (0.0, 0.0)
         self.dt = law_config.period
         self.last = None            # last Tick
+        # Largest |θ| the laws can reach: eq (7) at their |ϕ| limit.
+        self.reach = float(geometry.amplitude_for_phase(min(law_config.max_phi,
+                                                            geometry.phi_max)))
 
     # -- inputs ------------------------------------------------------------------
 
@@ -96,7 +99,7 @@ class Tracker:
     def accept_window(self, window, now):
         """Take a validated joint-space window; returns (code, reason) if unreachable, else None."""
         front, rear = self.mechanism_space(window.positions[0], window.positions[1])
-        reach = self.g.theta_reach
+        reach = self.reach
         peak = (float(np.abs(front).max()), float(np.abs(rear).max()))
         for name, value in zip(('dihedral', 'rear mechanism'), peak):
             if value > reach:
@@ -117,7 +120,7 @@ class Tracker:
         return None
 
     def measure(self, m):
-        """((θm, ϕm, α, ϕ) front, rear) from a Measurement, per the ``measurement`` setting."""
+        """[(θm, ϕm, αm) front, rear] from a Measurement, per the ``measurement`` setting."""
         wings = self.mechanism_space(m.dihedral, m.shoulder_incidence)
         out = []
         for i in range(2):
@@ -185,7 +188,7 @@ class Tracker:
         rest = self.mechanism_space(*self.c.rest_angles)
         self.rest_reference = Transition(t, self.c.rest_time, theta, theta_dot, (0.0, 0.0), rest)
         self.rest_start, self.rest_frequency = t, self.frequency
-        reach = self.g.theta_reach
+        reach = self.reach
         self.phi_desired = tuple(
             max(p, float(self.g.phase_for_amplitude(min(abs(r) + _REST_MARGIN, reach))))
             for p, r in zip(self.phi_desired, rest))

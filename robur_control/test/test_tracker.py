@@ -77,7 +77,8 @@ def test_unreachable_window_is_refused_and_the_last_one_stays():
     good = sample(WAVE, 0, 5 * MS, 101)
     assert tracker.accept_window(good, 0.0) is None
     kept = tracker.window
-    beyond = sample(Periodic(SinusoidShape((math.radians(50.0), 0.0)), PhaseClock(4.0)), 0,
+    # 36° is below asin(b/a) = 36.9° but beyond the reach at the laws' |ϕ| ≤ 74° (35.2°).
+    beyond = sample(Periodic(SinusoidShape((math.radians(36.0), 0.0)), PhaseClock(4.0)), 0,
                     5 * MS, 101)
     code, reason = tracker.accept_window(beyond, 0.0)
     assert code == 'unreachable' and 'beyond the mechanism reach' in reason
