@@ -6,7 +6,7 @@ from rclpy.parameter import Parameter
 from robur_kinematics import DEFAULT_GEOMETRY as G
 from robur_msgs.msg import DriveStatus, DrivesStatus
 from robur_msgs.srv import InjectFault
-from robur_testing import spin_until
+from robur_testing import make_executor, spin_until
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
@@ -31,11 +31,14 @@ class StubController:
 
     def _on_state(self, msg):
         self.states.append(msg)
-        if not self.enabled:
-            return
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if self.enabled:
+            self.answer(msg.header.stamp)
+
+    def answer(self, stamp):
+        """Publish the command stamped ``stamp`` (builtin_interfaces/Time)."""
+        t = stamp.sec + stamp.nanosec * 1e-9
         cmd = JointState()
-        cmd.header.stamp = msg.header.stamp
+        cmd.header.stamp = stamp
         cmd.name = list(MOTORS)
         sp = self.command.setpoints(t)
         cmd.position = [s[0] for s in sp]
@@ -59,41 +62,40 @@ def make_sim(node_factory, executor, ros_context, **overrides):
     return sim, stub_node
 
 
-def run_scenario(ros_context, node_factory, executor, ticks):
+def run_scenario(ros_context, node_factory, ticks):
+    # A fresh executor per run: a removed node's callbacks must not leak into the next.
+    executor = make_executor('events', ros_context)
     sim, stub_node = make_sim(node_factory, executor, ros_context)
     stub = StubController(stub_node)
     stub.enabled = False
     assert call(executor, stub.arm, SetBool.Request(data=True)).success
     stub.enabled = True
-    stub._on_state(stub.states[-1] if stub.states else JointState())   # kick off tick 0
-    assert spin_until(executor, lambda: sim.tick >= ticks, timeout=20.0)
+    assert spin_until(executor, lambda: stub.states, timeout=10.0)   # connected, idle
+    stub.answer(JointState().header.stamp)       # kick off tick 0 (stamp 0)
+    last = ticks * sim.period_ns
+    assert spin_until(executor, lambda: sim.tick >= ticks and any(
+        m.header.stamp.sec * 10**9 + m.header.stamp.nanosec >= last for m in stub.states[-3:]),
+        timeout=20.0)
     stub.enabled = False
-    out = [(m.header.stamp.sec, m.header.stamp.nanosec, tuple(m.position), tuple(m.velocity),
-            tuple(m.effort)) for m in stub.states if
-           m.header.stamp.sec * 10**9 + m.header.stamp.nanosec <= ticks * sim.period_ns]
-    executor.remove_node(sim)
-    executor.remove_node(stub_node)
+    # One sample per stamp (tick 0 may have been re-published while idle: same values).
+    out = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec:
+           (tuple(m.position), tuple(m.velocity), tuple(m.effort)) for m in stub.states}
+    out = {ns: v for ns, v in out.items() if ns <= ticks * sim.period_ns}
+    executor.shutdown(timeout_sec=1.0)
     sim.destroy_node()
     return sim, stub, out
 
 
-def test_lockstep_is_bit_identical_and_tracks_the_crank(ros_context, node_factory,
-                                                        events_executor):
-    sim1, stub1, first = run_scenario(ros_context, node_factory, events_executor, 400)
-    sim2, _, second = run_scenario(ros_context, node_factory, events_executor, 400)
-    # Tick 0 may be repeated (idle re-publishing before the first command); after it,
-    # one state per tick.
-    stamps = [(s, n) for s, n, *_ in first[-400:]]
-    assert len(set(stamps)) == 400
-    assert first[-400:] == second[-400:]
+def test_lockstep_is_bit_identical_and_tracks_the_crank(ros_context, node_factory):
+    sim1, stub1, first = run_scenario(ros_context, node_factory, 400)
+    sim2, _, second = run_scenario(ros_context, node_factory, 400)
+    stamps = sorted(first)
+    assert stamps == [k * sim1.period_ns for k in range(401)]     # every tick, once
+    assert first == second                                         # bit-identical
     assert sim1.counters['lockstep_timeouts'] == 0
-    # Stamps advance by exactly one control period per tick.
-    ns = [s * 10**9 + n for s, n, *_ in first[-400:]]
-    assert all(b - a == sim1.period_ns for a, b in zip(ns, ns[1:]))
     # Constant crank after the ramp: motor angles follow the setpoints.
-    t = ns[-1] * 1e-9
-    targets = stub1.command.setpoints(t)
-    assert all(abs(first[-1][2][k] - targets[k][0]) < 5e-3 for k in range(4))
+    targets = stub1.command.setpoints(stamps[-1] * 1e-9)
+    assert all(abs(first[stamps[-1]][0][k] - targets[k][0]) < 5e-3 for k in range(4))
     assert sim1.supervisor.armed
 
 
@@ -119,7 +121,7 @@ def test_watchdog_timeout_disarms_and_counts_lockstep_timeouts(ros_context, node
                               lockstep_timeout=0.005)
     stub = StubController(stub_node)
     assert call(events_executor, stub.arm, SetBool.Request(data=True)).success
-    stub._on_state(JointState())
+    stub.answer(JointState().header.stamp)
     assert spin_until(events_executor, lambda: sim.tick >= 100, timeout=10.0)
     stub.enabled = False                       # the controller goes silent
     assert spin_until(events_executor, lambda: not sim.supervisor.armed, timeout=10.0)
@@ -143,7 +145,7 @@ def test_injected_faults_via_the_service(ros_context, node_factory, events_execu
     sim, stub_node = make_sim(node_factory, events_executor, ros_context)
     stub = StubController(stub_node)
     assert call(events_executor, stub.arm, SetBool.Request(data=True)).success
-    stub._on_state(JointState())
+    stub.answer(JointState().header.stamp)
     assert spin_until(events_executor, lambda: sim.tick >= 300, timeout=10.0)
     reply = call(events_executor, stub.inject,
                  InjectFault.Request(motor='motor_2', kind=kind, value=value))
