@@ -20,7 +20,7 @@ waits for that joint state, at most ``lockstep_timeout`` wall seconds (then it
 runs on the latest one and ``lockstep_timeouts`` counts it). A joint state
 repeated with the stamp of the last tick (a simulator waiting for its first
 command) gets the last command again. Without sim time the timer runs the tick on
-the latest joint state.
+the latest joint state (and makes up up to ``_CATCH_UP`` ticks a late timer missed).
 """
 import math
 import sys
@@ -71,6 +71,7 @@ _SPECS = [
     ('state_publish_divider', 1, 'publish /wing/state every N ticks', (1, 100000), True),
 ]
 _DIAG_PERIOD = 1.0
+_CATCH_UP = 10  # ticks a late real-time timer may make up
 
 
 class ControllerNode(Node):
@@ -190,7 +191,12 @@ class ControllerNode(Node):
         if tick_ns <= self.last_tick_ns or self.measurement is None:
             return
         if not self.lockstep:
-            self._tick(tick_ns)
+            # A late timer: run the ticks it missed (at most _CATCH_UP), so the integrated
+            # (α, ϕ) keeps time with the clock; each one is published with its stamp.
+            first = max(self.last_tick_ns + self.period_ns, tick_ns - _CATCH_UP * self.period_ns)
+            for missed_ns in range(first if self.last_tick_ns >= 0 else tick_ns, tick_ns + 1,
+                                   self.period_ns):
+                self._tick(missed_ns)
         elif self.pending_ns is None:  # the clock came first: wait for the joint state
             self.pending_ns, self.pending_wall = tick_ns, time.monotonic()
 

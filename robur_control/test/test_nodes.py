@@ -354,3 +354,29 @@ def test_a_change_is_blended_across_windows(events_executor, ros_context, probe)
         assert gen.waveform.frequency_at(late.start + 0.3) == pytest.approx(5.0)
     finally:
         gen.destroy_node()
+
+
+def test_without_sim_time_ticks_on_the_wall_grid(events_executor, ros_context, probe):
+    controller = ControllerNode(context=ros_context)
+    plant = StubPlantNode(start=START, context=ros_context)  # only for its joint-state content
+    states = probe.create_publisher(JointState, '/joint_states', 10)
+    commands = Recorder(probe, JointState, '/motor_commands')
+
+    def publish():
+        msg = JointState(name=['motor_1', 'motor_2', 'motor_3', 'motor_4', 'dihedral',
+                               'shoulder_incidence'], position=plant.u + list(plant.wing_angles()))
+        msg.header.stamp = probe.get_clock().now().to_msg()
+        states.publish(msg)
+    probe.create_timer(0.01, publish)
+    add(events_executor, controller, probe)
+    try:
+        assert spin_until(events_executor, lambda: len(commands.messages) >= 500, timeout=20.0)
+        stamps = np.array([stamp_ns(m.header.stamp) for m in commands.messages])
+        assert np.all(stamps % 1_000_000 == 0)
+        steps = np.diff(stamps)
+        assert np.all(steps > 0) and np.mean(steps == 1_000_000) > 0.9
+        held = np.array([m.position for m in commands.messages])
+        assert np.abs(held - np.array(plant.u)).max() < 1e-9  # waiting: holds the measurement
+    finally:
+        controller.destroy_node()
+        plant.destroy_node()
