@@ -237,8 +237,8 @@ def test_sigkill_loses_at_most_the_flush_interval(ros_context, node_factory, eve
             pub.publish(UInt32(data=sent))
             sent += 1
             time.sleep(period)
-        os.kill(proc.pid, signal.SIGKILL)
     finally:
+        os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
     for path in (bag, bag / 'killed_0.mcap'):
         got = [m.data for m in _rosbags_read(path).get('/counter', [])]

@@ -1,0 +1,162 @@
+"""The robur command, called in-process with argv lists.
+
+capfd, not capsys: rclpy's EventsExecutor enables faulthandler, which needs a real stderr fd.
+Node log lines share stderr, so error checks look at the ``robur: `` lines only.
+"""
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from robur_bringup.cli import main
+
+CHATTER = textwrap.dedent('''
+    import time, rclpy
+    from std_msgs.msg import String
+    rclpy.init()
+    node = rclpy.create_node('chatter')
+    pub = node.create_publisher(String, '/chatter', 10)
+    end = time.monotonic() + 60
+    i = 0
+    while time.monotonic() < end:
+        pub.publish(String(data=f'hello {i}'))
+        i += 1
+        time.sleep(0.05)
+''')
+
+
+@pytest.fixture
+def chatter():
+    """A publisher process: std_msgs/String on /chatter at 20 Hz."""
+    proc = subprocess.Popen([sys.executable, '-c', CHATTER])
+    yield proc
+    proc.kill()
+    proc.wait(timeout=10)
+
+
+def _one_line_error(capfd, code, argv, expected_code=2):
+    assert main(argv) == expected_code
+    err = capfd.readouterr().err
+    assert 'Traceback' not in err
+    lines = [line for line in err.splitlines() if line.startswith('robur: ')]
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+@pytest.mark.parametrize('argv', [[], ['run'], ['topics'], ['echo'], ['bag', 'info'], ['plot'],
+                                  ['figure5'], ['sizing'], ['demo']])
+def test_every_subcommand_has_help(argv, capfd):
+    with pytest.raises(SystemExit) as exc:
+        main([*argv, '--help'])
+    assert exc.value.code == 0
+    assert 'usage: robur' in capfd.readouterr().out
+
+
+def test_echo_prints_yaml_like_ros2_topic_echo(chatter, capfd):
+    assert main(['echo', '/chatter', '--count', '2', '--timeout', '20']) == 0
+    out = capfd.readouterr().out
+    blocks = out.split('---\n')
+    assert blocks[2:] == [''] and len(blocks) == 3
+    assert all(b.startswith("data: hello ") for b in blocks[:2])
+    assert main(['echo', '/chatter', '--once', '--field', 'data', '--timeout', '20']) == 0
+    out = capfd.readouterr().out
+    assert out.startswith('hello ') and out.endswith('\n---\n') and out.count('---') == 1
+
+
+def test_echo_wrong_topic_or_field_is_one_line(chatter, capfd):
+    line = _one_line_error(capfd, 2, ['echo', '/no_such_topic', '--timeout', '0.5'])
+    assert '/no_such_topic' in line
+    line = _one_line_error(capfd, 2, ['echo', '/chatter', '--field', 'nope', '--timeout', '20'])
+    assert 'nope' in line
+
+
+def test_topics_lists_types_publishers_and_rates(chatter, capfd):
+    assert main(['topics', '--window', '1.0', '--discovery', '1.5']) == 0
+    rows = [r.split() for r in capfd.readouterr().out.splitlines()]
+    row = next(r for r in rows if r[0] == '/chatter')
+    assert row[1] == 'std_msgs/msg/String' and row[2] == '1' and row[4] == '/chatter'
+    assert 10.0 <= float(row[3]) <= 30.0  # published at 20 Hz
+
+
+@pytest.fixture(scope='module')
+def system_bag(tmp_path_factory):
+    """A short run of the whole system, recorded."""
+    bag = tmp_path_factory.mktemp('run') / 'run1'
+    assert main(['run', '--duration', '0.5', '--record', str(bag)]) == 0
+    return bag
+
+
+def test_run_records_the_system_and_bag_info_reports_it(system_bag, capfd):
+    assert main(['bag', 'info', str(system_bag)]) == 0
+    out = capfd.readouterr().out
+    assert 'Files:             run1_0.mcap' in out and 'Storage id:        mcap' in out
+    counts = {}
+    for line in out.splitlines():
+        if 'Topic: ' in line:
+            parts = [p.strip() for p in line.split('Topic: ', 1)[1].split('|')]
+            counts[parts[0]] = (parts[1].removeprefix('Type: '), int(parts[2].split()[-1]))
+    assert counts['/clock'][0] == 'rosgraph_msgs/msg/Clock'
+    assert counts['/joint_states'][0] == 'sensor_msgs/msg/JointState'
+    # 0.5 s of 1 kHz lockstep: one /clock and one /joint_states per tick.
+    assert 450 <= counts['/clock'][1] <= 700
+    assert counts['/wing/state'][0] == 'robur_msgs/msg/WingState'
+    messages = int(next(x for x in out.splitlines() if x.startswith('Messages:')).split()[-1])
+    assert messages == sum(c for _, c in counts.values())
+    # The same on the bare file.
+    assert main(['bag', 'info', str(system_bag / 'run1_0.mcap')]) == 0
+    assert f'Messages:          {messages}' in capfd.readouterr().out
+
+
+def test_plot_writes_a_png(system_bag, tmp_path, capfd):
+    out = tmp_path / 'plot.png'
+    assert main(['plot', str(system_bag), '-o', str(out)]) == 0
+    assert out.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+def test_wrong_bag_file_or_output_is_one_line(tmp_path, capfd, system_bag):
+    _one_line_error(capfd, 2, ['bag', 'info', str(tmp_path / 'missing')])
+    junk = tmp_path / 'junk.mcap'
+    junk.write_bytes(b'not an mcap file at all')
+    _one_line_error(capfd, 2, ['bag', 'info', str(junk)])
+    _one_line_error(capfd, 2, ['plot', str(system_bag), '-o', str(tmp_path / 'no' / 'p.png')])
+
+
+def test_run_rejects_bad_nodes_and_parameters(tmp_path, capfd):
+    assert 'unknown node' in _one_line_error(capfd, 2, ['run', '--nodes', 'bogus'])
+    unknown = tmp_path / 'unknown.yaml'
+    unknown.write_text('controller:\n  ros__parameters:\n    no_such_parameter: 1\n')
+    line = _one_line_error(capfd, 2, ['run', '--nodes', 'controller', '--params', str(unknown),
+                                       '--duration', '0.1'])
+    assert 'no_such_parameter' in line
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('recorder:\n  ros__parameters:\n    compression: rar\n')
+    line = _one_line_error(capfd, 2, ['run', '--nodes', 'recorder', '--params', str(bad),
+                                       '--duration', '0.1'])
+    assert 'compression' in line
+    line = _one_line_error(capfd, 2, ['run', '--params', str(tmp_path / 'missing.yaml')])
+    assert 'missing.yaml' in line
+
+
+def test_unwritable_record_path_leaves_the_system_running(capfd):
+    code = main(['run', '--duration', '0.3', '--record', '/proc/robur_no_such_dir/bag'])
+    err = [line for line in capfd.readouterr().err.splitlines() if line.startswith('robur: ')]
+    assert code == 1
+    assert err == [e for e in err if 'cannot create bag' in e] and len(err) == 1
+
+
+def test_demo_prints_the_screen_and_drops_nothing(tmp_path, capfd):
+    assert main(['demo', '--duration', '1.5', '--out', str(tmp_path)]) == 0
+    out = capfd.readouterr().out
+    assert 'messages dropped: 0' in out
+    for text in ('dihedral', 'shoulder incidence', 'peak motor speed', 'peak motor torque',
+                 'W/kg', '/joint_states', '/wing/state'):
+        assert text in out
+    assert (tmp_path / 'plot.png').stat().st_size > 10_000
+    assert (tmp_path / 'bag' / 'metadata.yaml').exists()
+
+
+def test_figure5_writes_the_figure(tmp_path, capfd):
+    out = tmp_path / 'fig5.png'
+    assert main(['figure5', '-o', str(out)]) == 0
+    assert out.read_bytes()[:4] == b'\x89PNG'
