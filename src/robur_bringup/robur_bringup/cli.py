@@ -8,6 +8,7 @@ import datetime
 import os
 import shutil
 import sys
+import time
 
 from robur_bringup import bagread, runner
 
@@ -83,9 +84,16 @@ def _publishers(node, topic):
 def cmd_topics(args) -> int:
     from robur_bringup.msgdefs import DefinitionNotFound, message_class
     from robur_bringup.recorder_node import subscription_qos
+    from robur_bringup.progress import Progress
     context, node = _graph_node('robur_topics')
+    bar = Progress(args.discovery + args.window + 0.3, 'measuring')
+    t0 = time.monotonic()
+
+    def tick():
+        bar.update(time.monotonic() - t0)
+        return False
     try:
-        _spin(context, node, args.discovery)
+        _spin(context, node, args.discovery, stop=tick)
         topics = sorted(node.get_topic_names_and_types())
         counts = {}
         for name, types in topics:
@@ -97,10 +105,11 @@ def cmd_topics(args) -> int:
             counts[name] = [0]
             node.create_subscription(cls, name, lambda _m, c=counts[name]: c.__setitem__(
                 0, c[0] + 1), subscription_qos([i.qos_profile for i in infos], 1000), raw=True)
-        _spin(context, node, 0.3)  # match before counting
+        _spin(context, node, 0.3, stop=tick)  # match before counting
         for c in counts.values():
             c[0] = 0
-        _spin(context, node, args.window)
+        _spin(context, node, args.window, stop=tick)
+        bar.close()
         print(f"{'topic':<40} {'type':<38} {'pubs':>4} {'rate Hz':>9}  publishers")
         for name, types in topics:
             infos = _publishers(node, name)
@@ -218,21 +227,24 @@ def cmd_plot(args) -> int:
 
 # ---------------------------------------------------------------- figure5 / sizing
 
-def cmd_figure5(args) -> int:
+def _lazy(module: str):
+    """Import another package's report module only when its subcommand runs."""
+    import importlib
     try:
-        from robur_kinematics import reports
+        return importlib.import_module(module)
     except ImportError as exc:
-        raise RuntimeError(f'robur_kinematics is not available: {exc}') from None
+        raise RuntimeError(f'{module} is not available: {exc}') from None
+
+
+def cmd_figure5(args) -> int:
+    reports = _lazy('robur_kinematics.reports')
     print(reports.format_figure5(reports.figure5()))
     print(f'wrote {reports.draw_figure5(args.output)}')
     return 0
 
 
 def cmd_sizing(args) -> int:
-    try:
-        from robur_hw_sim import sizing
-    except ImportError as exc:
-        raise RuntimeError(f'robur_hw_sim.sizing is not available: {exc}') from None
+    sizing = _lazy('robur_hw_sim.sizing')
     print(sizing.format_table(sizing.run_all()))
     return 0
 

@@ -247,3 +247,20 @@ def test_sigkill_loses_at_most_the_flush_interval(ros_context, node_factory, eve
         assert len(got) >= sent - (flush * 1.5 + 0.1) / period, (len(got), sent)
     got = [m.data for m in _mcap_ros2_read(bag / 'killed_0.mcap').get('/counter', [])]
     assert got == list(range(len(got))) and got
+
+
+def test_full_disk_is_a_one_line_recorder_error(tmp_path, monkeypatch):
+    import errno
+
+    import robur_bringup.mcapfile as mcapfile
+    bag = BagWriter(str(tmp_path / 'full'), flush_interval=0.0)
+    bag.add_topic('/x', 'std_msgs/msg/String', [QosInfo()])
+
+    def full(*_args):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(mcapfile.os, 'pwrite', full)
+    with pytest.raises(RecorderError, match='No space left on device') as exc:
+        bag.write('/x', b'\x00\x01\x00\x00\x01\x00\x00\x00\x00', 1)
+    assert '\n' not in str(exc.value)
+    bag.abort()
