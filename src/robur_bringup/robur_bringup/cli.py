@@ -180,7 +180,8 @@ def _human_size(n: int) -> str:
 
 def _stamp(ns: int) -> str:
     when = datetime.datetime.fromtimestamp(ns / 1e9, datetime.timezone.utc)
-    return f'{when:%b %d %Y %H:%M:%S}.{ns % 1_000_000_000:09d} ({ns / 1e9:.9f})'
+    sec, nsec = divmod(ns, 1_000_000_000)
+    return f'{when:%b %d %Y %H:%M:%S}.{nsec:09d} ({sec}.{nsec:09d})'
 
 
 def format_info(info: dict) -> str:
