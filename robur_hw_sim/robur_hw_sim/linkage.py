@@ -95,15 +95,18 @@ class InertiaParams:
     link: float = 3.0e-6
 
 
-def wing_side_inertia(inertia, a, k_f, k_r):
-    """(W_ff, W_fr, W_rr): T_wing = ½ θ̇ᵀ W θ̇ for both wings (belt-rigid, identical motion).
+def wing_side_inertia(inertia, a, k_f, k_r, rigid_belt=True):
+    """(W_ff, W_fr, W_rr): T_wing = ½ θ̇ᵀ W θ̇ for both wings (identical motion).
 
-    Each mechanism carries two output links, each with a riding motor; the front links
-    carry the wings' flap inertia; the incidence gear adds I_pitch (k_f θ̇_f + k_r θ̇_r)².
+    Each mechanism carries two output links, each with a riding motor; through a rigid
+    belt the front links carry the wings' flap inertia (a compliant belt makes the
+    wings a body of their own, ``plant``); the incidence gear adds
+    I_pitch (k_f θ̇_f + k_r θ̇_r)².
     """
     riding = 2.0 * (inertia.link + inertia.stator + inertia.motor_mass * a * a)
     pitch = 2.0 * inertia.wing_pitch
-    return (riding + 2.0 * inertia.wing_flap + k_f * k_f * pitch,
+    flap = 2.0 * inertia.wing_flap if rigid_belt else 0.0
+    return (riding + flap + k_f * k_f * pitch,
             k_f * k_r * pitch,
             riding + k_r * k_r * pitch)
 

@@ -68,6 +68,9 @@ TOP = {
     'aero_every': (10, 'physics steps between aerodynamic evaluations', (1, 100), True),
     'incidence_gear_mode': ('direct', f'conical-gear relation, one of {MODES}', None, True),
     'incidence_gear_ratio': (1.0, 'incidence turn per rear output turn', (-10.0, 10.0), True),
+    'belt_stiffness': (0.0, 'drive belt, front output to wings, N·m/rad (0 = rigid)',
+                       (0.0, 1e6), True),
+    'belt_damping': (0.0, 'drive belt damping, N·m·s/rad', (0.0, 1e3), True),
     'geometry.a': (0.030, 'output link a, m', (1e-3, 1.0), True),
     'geometry.b': (0.018, 'crank b, m', (1e-3, 1.0), True),
     'geometry.L': (0.050, 'coupler L, m', (1e-3, 1.0), True),
@@ -145,7 +148,13 @@ def build_models(values):
                         aero_every=int(values['aero_every']),
                         gear_mode=values['incidence_gear_mode'],
                         gear_ratio=float(values['incidence_gear_ratio']),
+                        belt_stiffness=float(values['belt_stiffness']),
+                        belt_damping=float(values['belt_damping']),
                         seed=int(values['seed']))
+    try:
+        plant.validate()
+    except ValueError as exc:
+        raise StartupError(f'parameter belt_stiffness/incidence_gear_mode: {exc}') from None
     return plant, groups['faults'], int(round(substeps))
 
 
@@ -324,7 +333,7 @@ class HwSimNode(Node):
         msg.header.stamp = stamp
         msg.name = list(JOINTS)
         msg.position = self._encoder_positions() + [plant.dihedral, plant.incidence]
-        msg.velocity = [d.w_est for d in plant.drives] + [plant.theta_dot[0],
+        msg.velocity = [d.w_est for d in plant.drives] + [plant.dihedral_rate,
                                                           plant.incidence_rate]
         msg.effort = [d.tau_em - d.loss for d in plant.drives] + [plant.aero_out[0],
                                                                   plant.aero_out[1]]

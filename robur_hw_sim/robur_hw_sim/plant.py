@@ -17,7 +17,8 @@ mechanism per step.
 Energy bookkeeping (J, since construction): ``e_elec`` = Σ∫V i dt from the bus,
 ``e_copper`` = Σ∫R i² dt, ``e_friction`` = Σ loss·Δu (bearings, gear), ``e_aero`` =
 work done on the air, ``e_brake`` = energy a stuck rotor absorbs;
-``kinetic_energy`` and ``magnetic_energy`` are state functions. ``energy_residual``
+``e_belt`` = a compliant belt's damping loss; ``kinetic_energy``, ``potential_energy``
+(a compliant belt's spring) and ``magnetic_energy`` are state functions. ``energy_residual``
 = e_elec − (ΔT + ΔE_mag + losses + aero).
 
 Aerodynamics may be evaluated every ``aero_every`` physics steps (default 10, the
@@ -54,6 +55,8 @@ class PlantParams:
     aero_every: int = 10
     gear_mode: str = DEFAULT_MODE
     gear_ratio: float = DEFAULT_RATIO
+    belt_stiffness: float = 0.0       # N·m/rad between front output and wings; 0 = rigid belt
+    belt_damping: float = 0.0         # N·m·s/rad, with a compliant belt
     seed: int = 1
 
     def validate(self):
@@ -65,6 +68,12 @@ class PlantParams:
         self.aero.validate()
         self.thermal.validate()
         gear_partials(self.gear_mode, self.gear_ratio)
+        for name in ('belt_stiffness', 'belt_damping'):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0.0):
+                raise ValueError(f'{name} must be finite and ≥ 0, got {getattr(self, name)}')
+        if self.belt_stiffness > 0.0 and gear_partials(self.gear_mode, self.gear_ratio)[0]:
+            raise ValueError('belt_stiffness > 0 (compliant belt) needs the direct incidence gear '
+                             '(the differential one would ride on the compliant wing axis)')
         return self
 
 
@@ -80,7 +89,9 @@ class Plant:
         n = d.gear_ratio
         self._c = (2.0 * d.j_rotor, n * n, n - 1.0, n)
         self.k_gear = gear_partials(params.gear_mode, params.gear_ratio)
-        self.w = wing_side_inertia(params.inertia, g.a, *self.k_gear)
+        self.belt = params.belt_stiffness > 0.0
+        self.w = wing_side_inertia(params.inertia, g.a, *self.k_gear, rigid_belt=not self.belt)
+        self.wing_inertia = 2.0 * params.inertia.wing_flap
         self.wing = WingAero(params.aero) if params.aero_enabled else None
         self.rng = random.Random(params.seed)
         self.t = 0.0
@@ -97,15 +108,19 @@ class Plant:
         self.drives = [Drive(d, self.h, self.u[k], self.rng) for k in range(4)]
         self.stuck = [None] * 4
         self.any_stuck = False
-        # The inlined per-mechanism path needs W_fr = 0; False forces the reference path.
+        # The inlined per-mechanism path needs W_fr = 0; False forces the reference path
+        # (which has no compliant belt: that needs the direct gear, hence W_fr = 0).
         self.fast = self.w[1] == 0.0
         self.aero_every = params.aero_every
         self.q_theta = [0.0, 0.0]          # held aerodynamic torques on θ_f, θ_r (N·m)
+        # Compliant belt: the wings' dihedral θ_w, its rate, the held aero flap moment.
+        self.wing_theta, self.wing_rate, self.wing_flap = self.kin[0][0], 0.0, 0.0
+        self.e_belt = 0.0
         self.aero_out = (0.0, 0.0, 0.0, 0.0)
         self.temperature = [params.thermal.ambient] * 4
         self._copper_mark = [0.0] * 4
         self.e_friction = self.e_aero = self.e_brake = 0.0
-        self.e_kinetic0 = self.kinetic_energy
+        self.e_kinetic0 = self.kinetic_energy + self.potential_energy
         self.e_magnetic0 = 0.0
 
     # -- configuration-dependent algebra ---------------------------------------------
@@ -174,7 +189,8 @@ class Plant:
         self.v = [float(x) for x in v]
         self.p = list(self._momenta(self.v))
         self._motor_state()
-        self.e_kinetic0 = self.kinetic_energy
+        self.wing_rate = self.theta_dot[0]
+        self.e_kinetic0 = self.kinetic_energy + self.potential_energy
 
     def _momenta(self, v):
         two_jr, n2, nm1, n = self._c
@@ -197,7 +213,12 @@ class Plant:
 
     @property
     def dihedral(self):
-        return self.kin[0][0]
+        """The wings' dihedral: θ_f through a rigid belt, the wings' own angle otherwise."""
+        return self.wing_theta if self.belt else self.kin[0][0]
+
+    @property
+    def dihedral_rate(self):
+        return self.wing_rate if self.belt else self.theta_dot[0]
 
     @property
     def incidence(self):
@@ -211,7 +232,15 @@ class Plant:
 
     @property
     def kinetic_energy(self):
-        return 0.5 * sum(a * b for a, b in zip(self.p, self.v))
+        wings = 0.5 * self.wing_inertia * self.wing_rate ** 2 if self.belt else 0.0
+        return 0.5 * sum(a * b for a, b in zip(self.p, self.v)) + wings
+
+    @property
+    def potential_energy(self):
+        """Elastic energy of a compliant belt, ½ k (θ_f − θ_w)², J."""
+        if not self.belt:
+            return 0.0
+        return 0.5 * self.params.belt_stiffness * (self.kin[0][0] - self.wing_theta) ** 2
 
     @property
     def magnetic_energy(self):
@@ -226,17 +255,19 @@ class Plant:
         return sum(d.e_copper for d in self.drives)
 
     def energy_residual(self):
-        """e_elec − (ΔT + ΔE_mag + copper + friction + brake + aero), J."""
-        return self.e_elec - (self.kinetic_energy - self.e_kinetic0 + self.magnetic_energy
-                              - self.e_magnetic0 + self.e_copper + self.e_friction
-                              + self.e_brake + self.e_aero)
+        """e_elec − (ΔT + ΔV_belt + ΔE_mag + copper + friction + brake + belt + aero), J."""
+        return self.e_elec - (self.kinetic_energy + self.potential_energy - self.e_kinetic0
+                              + self.magnetic_energy - self.e_magnetic0 + self.e_copper
+                              + self.e_friction + self.e_brake + self.e_belt + self.e_aero)
 
     # -- stepping ---------------------------------------------------------------------
 
     def _update_aero(self):
         kf_gear, kr_gear = self.k_gear
-        flap, pitch, normal, thrust = self.wing.loads(self.kin[0][0], self.theta_dot[0],
+        flap, pitch, normal, thrust = self.wing.loads(self.dihedral, self.dihedral_rate,
                                                      self.incidence, self.incidence_rate)
+        if self.belt:                       # the flap moment acts on the wings' own body
+            self.wing_flap, flap = 2.0 * flap, 0.0
         self.q_theta[0] = 2.0 * (flap + kf_gear * pitch)
         self.q_theta[1] = 2.0 * kr_gear * pitch
         self.aero_out = (2.0 * flap, 2.0 * pitch, 2.0 * normal, 2.0 * thrust)
@@ -254,11 +285,14 @@ class Plant:
         theta_f, theta_r = kin[0][0], kin[1][0]
         u0, u1, u2, u3 = u
         q_theta = self.q_theta
-        if self.fast:
-            self._mechanism_step(0, tau0, tau1, q_theta[0])
-            self._mechanism_step(1, tau2, tau3, q_theta[1])
-        else:
+        if not self.fast:
             self._coupled_step((tau0, tau1, tau2, tau3))
+        else:
+            if self.belt:
+                self._belt_step(tau0, tau1)
+            else:
+                self._mechanism_step(0, tau0, tau1, q_theta[0])
+            self._mechanism_step(1, tau2, tau3, q_theta[1])
         if self.any_stuck:
             self._brake_stuck()
         self.e_friction += (drives[0].loss * (u[0] - u0) + drives[1].loss * (u[1] - u1)
@@ -268,8 +302,36 @@ class Plant:
         self.steps += 1
         self.t = self.steps * self.h
 
-    def _mechanism_step(self, m, tau1, tau2, q_theta):
-        """The leapfrog of the module docstring for one mechanism when W_fr = 0, inlined."""
+    def _belt_step(self, tau1, tau2):
+        """Front mechanism + wings through a compliant belt: Störmer-Verlet on the spring.
+
+        The spring torque k (θ_f − θ_w) is kicked at the start and at the end positions
+        (half each), the damping c (θ̇_f − θ̇_w) and the aero flap moment are held; the
+        wings drift before the mechanism so both end positions are known for the second
+        kick. Books the damping loss and the wings' aero work.
+        """
+        p = self.params
+        h = self.h
+        inertia = self.wing_inertia
+        theta_f = self.kin[0][0]
+        damping = p.belt_damping * (self.theta_dot[0] - self.wing_rate)
+        start = p.belt_stiffness * (theta_f - self.wing_theta) + damping
+        self.wing_rate += 0.5 * h * (start + self.wing_flap) / inertia
+        d_wing = h * self.wing_rate
+        self.wing_theta += d_wing
+        q_theta = self.q_theta[0]
+        end = self._mechanism_step(0, tau1, tau2, q_theta - start, q_theta - damping,
+                                   self.wing_theta) + damping
+        self.wing_rate += 0.5 * h * (end + self.wing_flap) / inertia
+        self.e_belt += damping * (self.kin[0][0] - theta_f - d_wing)
+        self.e_aero -= self.wing_flap * d_wing
+
+    def _mechanism_step(self, m, tau1, tau2, q_theta, q_end=None, wing_theta=0.0):
+        """The leapfrog of the module docstring for one mechanism when W_fr = 0, inlined.
+
+        With ``q_end`` (compliant belt) the second half kick takes the θ torque
+        q_end − k (θ' − wing_theta) at the end position θ'; returns k (θ' − wing_theta).
+        """
         h = self.h
         half = 0.5 * h
         two_jr, n2, nm1, n = self._c
@@ -307,6 +369,12 @@ class Plant:
         inv = 1.0 / (a11 * a22 - a12 * a12)
         i11, i12, i22 = a22 * inv, -a12 * inv, a11 * inv
         conf = (i11, i12, i22)          # the uncoupled path needs only A⁻¹
+        spring = 0.0
+        if q_end is not None:
+            spring = self.params.belt_stiffness * (theta - wing_theta)
+            q_end -= spring
+            f0 = tau1 * (1.0 - ja) + tau2 * (1.0 + ja) + q_end * ja
+            f1 = (tau2 - tau1) * (1.0 + jp) + q_end * jp
         v0, v1 = i11 * ph0 + i12 * ph1, i12 * ph0 + i22 * ph1
         td = ja * v0 + jp * v1
         big = rot * (nm1 * td + n * v1) + wmm * td
@@ -321,6 +389,7 @@ class Plant:
         self.u[i], self.u[j] = alpha - HALF_PI - half_u, alpha - HALF_PI + half_u
         s = td + v1
         self.u_dot[i], self.u_dot[j] = v0 - s, v0 + s
+        return spring
 
     def _coupled_step(self, tau):
         """The same leapfrog for both mechanisms at once (any W_fr); the reference path."""

@@ -192,3 +192,25 @@ def test_rectangular_planform_is_closest_to_design_estimate():
     assert rect['peak_moment'] == pytest.approx(1.3, rel=0.25)
     with pytest.raises(ValueError, match='planform'):
         AeroParams(planform='delta').validate()
+
+
+def test_compliant_belt_conserves_energy_and_closes_the_balance():
+    plant = Plant(PlantParams(drive=LOSSLESS, aero_enabled=False, belt_stiffness=20.0),
+                  alpha=(1.0, 2.0), phi=(0.6, 0.3))
+    for drive in plant.drives:
+        drive.set_mode(OFF)
+    plant.set_velocity((25.0, 3.0, -20.0, -2.0))
+    plant.wing_rate = 5.0                       # the wings swing against the belt
+    e0 = plant.kinetic_energy + plant.potential_energy
+    worst = peak_spring = 0.0
+    for _ in range(200):
+        plant.advance(100)
+        worst = max(worst, abs(plant.kinetic_energy + plant.potential_energy - e0) / e0)
+        peak_spring = max(peak_spring, plant.potential_energy)
+    assert peak_spring > 0.01 * e0 and worst < 1e-3
+    driven, sup, _, _ = crank_run(1.5, belt_stiffness=20.0, belt_damping=0.01)
+    assert sup.faults == [0] * 4 and driven.e_belt > 0.0
+    assert driven.dihedral != driven.theta[0]   # the wings are a body of their own
+    assert abs(driven.energy_residual()) < 0.01 * driven.e_elec
+    with pytest.raises(ValueError, match='direct incidence gear'):
+        PlantParams(belt_stiffness=20.0, gear_mode='differential').validate()

@@ -11,6 +11,8 @@ hw_sim:
     aero_every: 10
     incidence_gear_mode: direct
     incidence_gear_ratio: 1.0
+    belt_stiffness: 0.0
+    belt_damping: 0.0
     geometry.a: 0.03
     geometry.b: 0.018
     geometry.L: 0.05
