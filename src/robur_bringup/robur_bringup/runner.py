@@ -216,8 +216,9 @@ class System:
             return duration is not None and start[0] is not None and now - start[0] >= duration
 
         self._recorder_reported = False
+        # Checked every 10 ms of wall time: about 10 lockstep ticks of overshoot at most.
         spin_nodes(self.context, [*self.nodes.values(), self.helper], stop=done,
-                   wall_timeout=wall_timeout)
+                   wall_timeout=wall_timeout, check_period=0.01)
 
     def close(self) -> dict:
         """Close the recorder (if any); returns its report or None."""
