@@ -187,6 +187,11 @@ class System:
         """Remove node ``name`` from the executor and destroy it (a crash, seen from outside)."""
         node = self.nodes.pop(name)
         self.executor.remove_node(node)
+        # The EventsExecutor may still hold events of the removed node: let them run on the
+        # live node before destroying it (else a queued timer publishes on a dead handle).
+        deadline = time.monotonic() + 0.05
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.01)
         node.destroy_node()
 
     def shutdown(self):
