@@ -5,7 +5,8 @@ A publisher subprocess sends /joint_states (sensor_msgs/JointState, the six join
 on one EventsExecutor, either (a) a bare raw subscriber that only counts or (b) the recorder
 takes them; (c) a bare `mcap` writer writes the same serialised message with no ROS at all.
 Throughput is counted over first..last receipt; loss = sent - received (and the recorder's
-detected loss). Each consumer is paced at rising rates until one loses messages; a flood (unpaced) run shows
+detected loss); CPU us = this process's CPU time (all threads) per message received, a figure
+that a loaded machine disturbs less than the rates. Each consumer is paced at rising rates until one loses messages; a flood (unpaced) run shows
 the ceilings.
 --rss-minutes N records at 5,000 msg/s for N minutes and prints the recorder's RSS over time.
 
@@ -109,6 +110,7 @@ def _run_ros(kind, rate, seconds, bag_dir):
         # Time stamps for the rate: wrap the writer the subscription calls.
         node.bag.write = lambda topic, data, t: (counter(data), write(topic, data, t))
     rss0 = _rss_mb()
+    cpu0 = time.process_time()
     pub = _start_publisher(rate, seconds)
     spin_nodes(context, [node], stop=lambda: pub.poll() is not None, wall_timeout=seconds + 30)
     sent = int(pub.stdout.read().strip() or 0)
@@ -118,13 +120,15 @@ def _run_ros(kind, rate, seconds, bag_dir):
     if kind == 'recorder':
         report = node.close()
         detected = report['dropped']
+    cpu = time.process_time() - cpu0
     rss1 = _rss_mb()
     node.destroy_node()
     context.try_shutdown()
     span = (counter.last - counter.first) if counter.count > 1 else float('nan')
     return {'received': counter.count, 'rate': counter.count / span,
             'mbs': counter.bytes / span / 1e6, 'loss': sent - counter.count,
-            'detected': detected, 'rss': (rss0, rss1), 'sent': sent}
+            'detected': detected, 'rss': (rss0, rss1), 'sent': sent,
+            'cpu_us': cpu / max(counter.count, 1) * 1e6}
 
 
 def _bare_mcap(n, bag_dir):
@@ -173,7 +177,7 @@ def _ramp(kind, rates, seconds, bag_dir):
 def _row(name, r, ref=None):
     ratio = f"{r['rate'] / ref['rate']:.2f}" if ref else ''
     return (f"{name:<34} {r['rate']:>10,.0f} {r['mbs']:>7.2f} {ratio:>6} "
-            f"{r['sent']:>8,} {r['loss']:>6,} {r['detected']:>5}")
+            f"{r['sent']:>8,} {r['loss']:>6,} {r['detected']:>5} {r['cpu_us']:>7.1f}")
 
 
 def _rss_test(minutes, bag_dir):
@@ -226,7 +230,7 @@ def main(argv=None) -> int:
         flood = {kind: _run_ros(kind, 0, args.seconds, bag_dir) for kind in ('bare', 'recorder')}
         mcap_rate, mcap_mbs = _bare_mcap(200_000, bag_dir)
     print(f"{'run (JointState, 6 joints)':<34} {'msg/s':>10} {'MB/s':>7} {'ratio':>6} "
-          f"{'sent':>8} {'lost':>6} {'det.':>5}")
+          f"{'sent':>8} {'lost':>6} {'det.':>5} {'CPU us':>7}")
     for kind in ('bare', 'recorder'):
         for rate, r in ramp[kind]:
             print(_row(f'{_NAMES[kind]} paced {rate:,.0f}/s', r))
@@ -238,6 +242,9 @@ def main(argv=None) -> int:
     ratio = best['recorder'] / best['bare'] if best['bare'] else float('nan')
     print(f"highest zero-loss rate: bare subscriber {best['bare']:,.0f} msg/s, recorder "
           f"{best['recorder']:,.0f} msg/s, ratio {ratio:.2f}")
+    cpu = {kind: ramp[kind][0][1]['cpu_us'] for kind in ramp}
+    print(f"CPU per message at {args.rates[0]:,.0f}/s: bare subscriber {cpu['bare']:.1f} us, "
+          f"recorder {cpu['recorder']:.1f} us (bare/recorder {cpu['bare'] / cpu['recorder']:.2f})")
     rss = [r['rss'] for _, r in ramp['recorder']]
     print(f'recorder process RSS: {rss[0][0]:.1f} MB at start, {rss[-1][1]:.1f} MB at end')
     met = best['recorder'] >= 20000 and ratio >= 0.8

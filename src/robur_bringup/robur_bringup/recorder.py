@@ -106,13 +106,14 @@ class BagWriter:
         self._clock = clock
         self._topics = {}
         self._schemas = {}
-        self._start = None
-        self._end = None
+        self._start = 2**63 - 1   # log-time range, meaningful once _count > 0
+        self._end = -1
         self._count = 0
         self._stream = self._create(self.folder, self.file_name)
         self._writer = mcap.writer.Writer(self._stream, chunk_size=chunk_size,
                                           compression=COMPRESSIONS[compression])
         self._guard(self._writer.start, profile='ros2', library='robur_bringup recorder')
+        self._add_message = self._writer.add_message
         self._last_flush = clock()
         self._closed = False
         self._write_metadata()
@@ -161,17 +162,22 @@ class BagWriter:
         self._topics[name] = _Topic(name, type_name, qos_yaml, type_hash, channel_id)
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int = None) -> None:
-        """Append one serialised message (times in ns); flushes when the interval is due."""
+        """Append one serialised message (times in ns); flushes when the interval is due.
+
+        The hot path of the recorder: no wrapper calls, positional arguments.
+        """
         t = self._topics[topic]
         t.count += 1
         self._count += 1
-        if self._start is None or log_time < self._start:
+        if log_time < self._start:
             self._start = log_time
-        if self._end is None or log_time > self._end:
+        if log_time > self._end:
             self._end = log_time
-        self._guard(self._writer.add_message, channel_id=t.channel_id, log_time=log_time,
-                    data=data, publish_time=log_time if publish_time is None else publish_time,
-                    sequence=t.count)
+        try:
+            self._add_message(t.channel_id, log_time, data,
+                              log_time if publish_time is None else publish_time, t.count)
+        except OSError as exc:
+            raise self._error(exc) from None
         if self._clock() - self._last_flush >= self.flush_interval:
             self.flush()
 
@@ -209,7 +215,7 @@ class BagWriter:
 
     def metadata(self) -> dict:
         """The bag's metadata (rosbag2 version 9), root ``rosbag2_bagfile_information``."""
-        start = self._start or 0
+        start = self._start if self._count else 0
         duration = (self._end - self._start) if self._count else 0
         files = [{'path': self.file_name,
                   'starting_time': {'nanoseconds_since_epoch': start},
@@ -249,10 +255,12 @@ class BagWriter:
         except OSError as exc:
             raise RecorderError(f'cannot write {path}: {exc.strerror}') from None
 
+    def _error(self, exc: OSError) -> RecorderError:
+        return RecorderError(f'writing bag {self.folder} failed: {exc.strerror or exc}')
+
     def _guard(self, fn, *args, **kwargs):
         """Turn an OSError of the file into a one-line RecorderError."""
         try:
             return fn(*args, **kwargs)
         except OSError as exc:
-            raise RecorderError(f'writing bag {self.folder} failed: '
-                                f'{exc.strerror or exc}') from None
+            raise self._error(exc) from None
