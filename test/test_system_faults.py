@@ -169,6 +169,7 @@ STARTUP = [
     ('robur_hw_sim', 'hw_sim', 'geometry.b', '0.05'),
     ('robur_hw_sim', 'hw_sim', 'physics_rate', '6000.5'),
     ('robur_hw_sim', 'hw_sim', 'control_period', '-0.001'),
+    ('robur_bringup', 'recorder', 'compression', 'rar'),
 ]
 
 
@@ -293,8 +294,6 @@ def test_partial_encoder_dropout_is_ridden_through(ros_context):
 # -- the recorder --------------------------------------------------------------------------
 
 
-@pytest.mark.xfail(strict=False, reason='recorder bug (issue 7 report): recording 1 kHz topics '
-                   'from another process it writes ~1 message, then hangs (ignores SIGINT)')
 def test_recorder_killed_with_sigkill_the_flight_goes_on_and_the_bag_opens(ros_context,
                                                                           tmp_path):
     bag = tmp_path / 'killed'
@@ -319,7 +318,7 @@ def test_recorder_killed_with_sigkill_the_flight_goes_on_and_the_bag_opens(ros_c
             # Fly until a checkpoint holds 0.3 s of joint states (the recorder runs in its
             # own process, at its own pace), then kill it.
             checkpointed = 0
-            deadline = time.monotonic() + 15.0
+            deadline = time.monotonic() + 30.0
             while checkpointed < 300 and time.monotonic() < deadline:
                 assert s.run_for(0.1)
                 checkpointed = _recorded_joint_states(bag)
@@ -337,13 +336,15 @@ def test_recorder_killed_with_sigkill_the_flight_goes_on_and_the_bag_opens(ros_c
             proc.wait(timeout=10)
     t = Log.from_bag(bag).measured()[0]
     assert len(t) >= checkpointed and t[-1] <= killed, (len(t), checkpointed, t[-1], killed)
+    # Lost at the end: one flush interval (0.2 s wall) of a flight running ~2x real time.
+    assert killed - t[-1] < 1.0, (t[-1], killed)
     assert np.all(np.diff(t) > 0)
 
 
 def _recorded_joint_states(bag):
-    """/joint_states messages in the bag's newest checkpoint (0 while none is readable)."""
+    """/joint_states stamps in the bag's newest checkpoint (0 while none is readable)."""
     try:
-        return len(Log.from_bag(bag).joint_states)
+        return len(Log.from_bag(bag).measured()[0])
     except Exception:  # noqa: BLE001 - the first checkpoint is not written yet
         return 0
 

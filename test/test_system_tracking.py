@@ -166,12 +166,13 @@ def test_recorded_run_reads_back_with_the_same_figures(ros_context, tmp_path, re
     assert end >= log.measured()[0][-1] - 0.01, 'the bag lost more than 10 ms at the end'
     live, replay = figures(log, start, end), figures(read, start, end)
     report_row('recorded run: live vs read back from the bag (rosbags)', HEADER,
-               row('live', 4.0, live) + '\n' + row('bag', 4.0, dict(live, **replay)))
+               row('live', 4.0, live) + '\n' + row('bag', 4.0, replay))
     # Every sample the probe saw in the measuring span is in the bag, with the same values.
     t_live, wing_live, u_live, _ = log.measured(start, end)
     t_bag, wing_bag, u_bag, _ = read.measured(start, end)
     assert np.array_equal(t_live, t_bag)
     assert np.array_equal(wing_live, wing_bag) and np.array_equal(u_live, u_bag)
-    for key in ('di_rms', 'di_peak', 'sinc_rms', 'sinc_peak', 'speed'):
+    for key in ('di_rms', 'di_peak', 'sinc_rms', 'sinc_peak', 'speed', 'current', 'power_peak',
+                'power_mean'):
         assert replay[key] == pytest.approx(live[key], rel=1e-12, abs=1e-12), key
     assert rms_deg(wing_bag[:, 0]) > 5.0  # the wings flapped

@@ -56,7 +56,7 @@ class Log:
         """The standard-typed topics of a rosbag2 bag, read with ``rosbags`` (the outside judge)."""
         from pathlib import Path
         from rosbags.highlevel import AnyReader
-        wanted = {'/joint_states', '/motor_commands', '/wing/trajectory'}
+        wanted = {'/joint_states', '/motor_commands', '/wing/trajectory', '/drives/status'}
         messages = {}
         with AnyReader([Path(path)]) as reader:
             connections = [c for c in reader.connections if c.topic in wanted]
