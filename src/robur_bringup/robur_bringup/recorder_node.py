@@ -12,6 +12,7 @@ import sys
 
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
 from rclpy.event_handler import (
     QoSSubscriptionEventType, SubscriptionEventCallbacks, UnsupportedEventTypeError)
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -81,17 +82,23 @@ class RecorderNode(Node):
     def __init__(self, **node_kwargs):
         node_kwargs.setdefault('node_name', 'recorder')
         super().__init__(**node_kwargs)
-        self._declare()
-        self._params = self._validate()
-        p = self._params
-        self.bag = BagWriter(p['bag'], compression=p['compression'],
-                             flush_interval=p['flush_interval'], chunk_size=p['chunk_size'])
         self.failed = None
         self._closed = False
         self.lost = {}
         self._subs = {}
         self._lost_events = {}
         self._skipped = set()
+        try:
+            try:
+                self._declare()
+            except ParameterException as exc:  # a value outside its descriptor's range
+                raise RecorderParameterError(str(exc)) from None
+            self._params = p = self._validate()
+            self.bag = BagWriter(p['bag'], compression=p['compression'],
+                                 flush_interval=p['flush_interval'], chunk_size=p['chunk_size'])
+        except (RecorderParameterError, RecorderError):
+            self.destroy_node()
+            raise
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._clock = self.get_clock()
         self.create_timer(p['discovery_period'], self.discover, clock=wall)

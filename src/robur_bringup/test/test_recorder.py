@@ -216,6 +216,11 @@ def test_invalid_parameter_exits_2(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [
         "recorder: invalid parameter compression: 'rar' is not one of zstd, lz4, none"]
+    proc = subprocess.run(_recorder_cmd(f'bag:={tmp_path}/c', 'flush_interval:=0.0'),
+                          capture_output=True, text=True, timeout=60)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and 'flush_interval' in lines[0]
+    assert not (tmp_path / 'c').exists()
 
 
 def test_sigkill_loses_at_most_the_flush_interval(ros_context, node_factory, events_executor,
