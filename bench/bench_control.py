@@ -1,6 +1,8 @@
 """robur_control benchmark: control-law cost per tick and the controller node's tick rate.
 
 Prints, all measured in this run:
+Each figure is the best of several slices of its run (the machine is shared), its
+baseline likewise.
 - the law's cost per tick for both mechanisms (two ``MechanismLaw.step``), and the
   whole controller core (``Tracker.tick``: window sampling, measurement, both laws),
   beside the bare scalar kinematics ``theta_jacobian_scalar`` they call;
@@ -36,15 +38,20 @@ from robur_control.waveforms import Periodic, PhaseClock, SinusoidShape  # noqa:
 from robur_control.window import sample  # noqa: E402
 
 RUN = 3.0      # wall seconds per node measurement
+SLICES = 6     # ... taken as the best of this many slices
 TICKS = 20000  # law evaluations per cost measurement
 WAVE = Periodic(SinusoidShape((math.radians(25.0), math.radians(7.0)), lag=(0.0, 0.5 * math.pi)),
                 PhaseClock(4.0))
 
 
-def per_call_us(fn, n):
-    start = time.perf_counter()
-    fn(n)
-    return (time.perf_counter() - start) / n * 1e6
+def per_call_us(fn, n, repeats=5):
+    """µs per call, the best of ``repeats`` runs of n/repeats calls."""
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn(n // repeats)
+        best = min(best, time.perf_counter() - start)
+    return best / (n // repeats) * 1e6
 
 
 def law_costs():
@@ -87,6 +94,16 @@ def spin_for(executor, seconds):
         executor.spin_once(timeout_sec=0.01)
 
 
+def best_rate(executor, count, seconds=RUN, slices=SLICES):
+    """Events per second, the best of ``slices`` equal slices (the machine is shared)."""
+    rates = []
+    for _ in range(slices):
+        start, n0 = time.monotonic(), count()
+        spin_for(executor, seconds / slices)
+        rates.append((count() - n0) / (time.monotonic() - start))
+    return max(rates)
+
+
 def ping_pong_rate():
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -109,10 +126,7 @@ def ping_pong_rate():
         executor.spin_once(timeout_sec=0.05)
     spin_for(executor, 0.5)
     ping.publish(msg)
-    spin_for(executor, 0.5)
-    start, n0 = time.monotonic(), count[0]
-    spin_for(executor, RUN)
-    rate = (count[0] - n0) / (time.monotonic() - start)
+    rate = best_rate(executor, lambda: count[0])
     executor.shutdown()
     for node in (a, b):
         node.destroy_node()
@@ -147,9 +161,7 @@ def lockstep_rate(with_generator):
     while controller.tracker.state != 'tracking' and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.01)
     spin_for(executor, 0.5)
-    start, n0 = time.monotonic(), plant.commands
-    spin_for(executor, RUN)
-    rate = (plant.commands - n0) / (time.monotonic() - start)
+    rate = best_rate(executor, lambda: plant.commands)
     state = controller.tracker.state
     executor.shutdown()
     for node in nodes:

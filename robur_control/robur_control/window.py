@@ -63,14 +63,14 @@ class Window:
         s2, s3 = s * s, s * s * s
         h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, 3 * s2 - 2 * s3, s3 - s2
         d00, d10, d01, d11 = 6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, 6 * s - 6 * s2, 3 * s2 - 2 * s
-        y0, y1, v0, v1 = self._y[i], self._y[i + 1], self._v[i], self._v[i + 1]
-        theta = [h00 * a + h10 * h * b + h01 * c + h11 * h * d
-                 for a, b, c, d in zip(y0, v0, y1, v1)]
+        (a0, a1), (c0, c1) = self._y[i], self._y[i + 1]
+        (b0, b1), (d0, d1) = self._v[i], self._v[i + 1]
+        theta = [h00 * a0 + h10 * h * b0 + h01 * c0 + h11 * h * d0,
+                 h00 * a1 + h10 * h * b1 + h01 * c1 + h11 * h * d1]
         if x != local:  # held outside the window, as ``hermite`` does
             return theta, [0.0, 0.0]
-        theta_dot = [(d00 * a + d01 * c) / h + d10 * b + d11 * d
-                     for a, b, c, d in zip(y0, v0, y1, v1)]
-        return theta, theta_dot
+        return theta, [(d00 * a0 + d01 * c0) / h + d10 * b0 + d11 * d0,
+                       (d00 * a1 + d01 * c1) / h + d10 * b1 + d11 * d1]
 
     def max_abs(self):
         """(2,) max |θ*| over the window: the paper's ϕd comes from it (eq 8 inverse)."""
