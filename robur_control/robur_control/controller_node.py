@@ -72,6 +72,7 @@ _SPECS = [
 ]
 _DIAG_PERIOD = 1.0
 _CATCH_UP = 10  # ticks a late real-time timer may make up
+TELEMETRY_DEPTH = 1000  # samples of history on the 1 kHz writers (1 s)
 
 
 class ControllerNode(Node):
@@ -95,8 +96,10 @@ class ControllerNode(Node):
                              lockstep_timeouts=0, speed_saturated_ticks=0,
                              accel_saturated_ticks=0, singular_ticks=0)
         self.reported_state = None
-        self.command_pub = self.create_publisher(JointState, '/motor_commands', 10)
-        self.state_pub = self.create_publisher(WingState, '/wing/state', 10)
+        # Reliable writers drop unacknowledged samples once the history is full: 1 s of history
+        # lets a recorder across a link catch up after a hiccup instead of losing data.
+        self.command_pub = self.create_publisher(JointState, '/motor_commands', TELEMETRY_DEPTH)
+        self.state_pub = self.create_publisher(WingState, '/wing/state', TELEMETRY_DEPTH)
         self.state_msg = WingState(front=MechanismState(name='front'),
                                    rear=MechanismState(name='rear'))
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)

@@ -48,6 +48,7 @@ from robur_hw_sim.thermal import ThermalParams
 MOTORS = ('motor_1', 'motor_2', 'motor_3', 'motor_4')
 JOINTS = MOTORS + ('dihedral', 'shoulder_incidence')
 NS = 1_000_000_000
+TELEMETRY_DEPTH = 1000  # samples of history on the 1 kHz telemetry writers (1 s)
 
 
 class StartupError(ValueError):
@@ -178,8 +179,10 @@ class HwSimNode(Node):
         self.started = False
         self.counters = {'rejected_commands': 0, 'stale_commands': 0, 'lockstep_timeouts': 0}
         self.last_positions = [0.0] * 4
-        self.pub_joints = self.create_publisher(JointState, '/joint_states', 10)
-        self.pub_status = self.create_publisher(DrivesStatus, '/drives/status', 10)
+        # A reliable writer drops unacknowledged samples once its history is full: 1 s of
+        # history lets a recorder across a link catch up after a hiccup instead of losing data.
+        self.pub_joints = self.create_publisher(JointState, '/joint_states', TELEMETRY_DEPTH)
+        self.pub_status = self.create_publisher(DrivesStatus, '/drives/status', TELEMETRY_DEPTH)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', 10) if self.sim_time else None
         self.create_subscription(JointState, '/motor_commands', self._on_command, 10)
