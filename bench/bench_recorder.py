@@ -106,20 +106,22 @@ def _run_ros(kind, rate, seconds, bag_dir):
             Parameter('bag', value=os.path.join(bag_dir, f'bench_{rate:.0f}_{time.time_ns()}')),
             Parameter('topics', value=['/joint_states']),
             Parameter('discovery_period', value=0.05)])
-        write = node.bag.write
-        # Time stamps for the rate: wrap the writer the subscription calls.
-        node.bag.write = lambda topic, data, t: (counter(data), write(topic, data, t))
     rss0 = _rss_mb()
     cpu0 = time.process_time()
     pub = _start_publisher(rate, seconds)
     spin_nodes(context, [node], stop=lambda: pub.poll() is not None, wall_timeout=seconds + 30)
     sent = int(pub.stdout.read().strip() or 0)
     # Drain what is still queued.
-    spin_nodes(context, [node], stop=lambda: counter.count >= sent, wall_timeout=2.0)
+    received = (lambda: node.bag.message_count) if kind == 'recorder' else (
+        lambda: counter.count)
+    spin_nodes(context, [node], stop=lambda: received() >= sent, wall_timeout=2.0)
     detected = 0
     if kind == 'recorder':
-        report = node.close()
-        detected = report['dropped']
+        # The bag's own receive times (log_time, node clock = wall clock here) and sizes.
+        info = node.bag.metadata()['rosbag2_bagfile_information']
+        counter.count, counter.bytes = node.bag.message_count, node.bag.data_bytes
+        counter.first, counter.last = 0.0, info['duration']['nanoseconds'] * 1e-9
+        detected = node.close()['dropped']
     cpu = time.process_time() - cpu0
     rss1 = _rss_mb()
     node.destroy_node()
@@ -194,9 +196,14 @@ def _rss_test(minutes, bag_dir):
     pub = _start_publisher(5000, seconds)
     samples = [(0.0, _rss_mb())]
     start = time.monotonic()
-    while pub.poll() is None:
-        spin_nodes(context, [node], wall_timeout=10.0)
-        samples.append((time.monotonic() - start, _rss_mb()))
+
+    def sample_until_publisher_exits():
+        if time.monotonic() - start >= 10.0 * len(samples):
+            samples.append((time.monotonic() - start, _rss_mb()))
+        return pub.poll() is not None
+
+    spin_nodes(context, [node], stop=sample_until_publisher_exits)
+    samples.append((time.monotonic() - start, _rss_mb()))
     sent = int(pub.stdout.read().strip() or 0)
     spin_nodes(context, [node], stop=lambda: node.bag.message_count >= sent, wall_timeout=3.0)
     report = node.close()

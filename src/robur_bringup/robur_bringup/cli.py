@@ -245,8 +245,18 @@ def cmd_figure5(args) -> int:
 
 
 def cmd_sizing(args) -> int:
+    from robur_bringup.progress import Progress
     sizing = _lazy('robur_hw_sim.sizing')
-    print(sizing.format_table(sizing.run_all()))
+    table1 = _lazy('robur_kinematics.table1')
+    # sizing.run_all() case by case, for the progress bar (about 3 s in all).
+    cases = [(regime, f) for regime in table1.REGIMES for f in sizing.FREQUENCIES]
+    bar = Progress(len(cases), 'sizing', unit='cases')
+    rows = []
+    for regime, frequency in cases:
+        rows.append(sizing.run_case(regime, frequency))
+        bar.update(len(rows))
+    bar.close()
+    print(sizing.format_table(rows))
     return 0
 
 

@@ -109,6 +109,7 @@ class BagWriter:
         self._start = 2**63 - 1   # log-time range, meaningful once _count > 0
         self._end = -1
         self._count = 0
+        self.data_bytes = 0       # serialised message bytes written
         self._stream = self._create(self.folder, self.file_name)
         self._writer = mcap.writer.Writer(self._stream, chunk_size=chunk_size,
                                           compression=COMPRESSIONS[compression])
@@ -169,6 +170,7 @@ class BagWriter:
         t = self._topics[topic]
         t.count += 1
         self._count += 1
+        self.data_bytes += len(data)
         if log_time < self._start:
             self._start = log_time
         if log_time > self._end:
