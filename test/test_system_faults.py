@@ -248,6 +248,24 @@ def test_controller_restarted_mid_flight_resumes_without_a_jump(ros_context):
         assert s.alive() == []
 
 
+@pytest.mark.xfail(strict=False, reason='controller bug (issue 7 report): a new instance starts '
+                   'its laws at zero rates, commanding u̇ = 0 to motors turning at 17-33 rad/s')
+def test_controller_restarted_mid_flight_keeps_the_motor_speeds(ros_context):
+    with flying(ros_context) as s:
+        controller = s.nodes['controller']
+        accel = controller.p['max_motor_accel'] * controller.p['control_period']
+        s.stop_node('controller')
+        restarted = s.sim_time
+        s.start_node('controller')
+        assert s.run_until(restarted + 0.2)
+        t_cmd, _, velocities = s.log.command_array(restarted)
+        t_m, _, _, speeds = s.log.measured(restarted)
+        first = velocities[0]
+        measured = speeds[np.searchsorted(t_m, t_cmd[0])]
+        assert np.abs(first - measured).max() <= 2.0 * accel, (first, measured)
+        assert np.abs(np.diff(velocities, axis=0)).max() <= 1.01 * accel
+
+
 # -- drive faults --------------------------------------------------------------------------
 
 

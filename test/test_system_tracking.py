@@ -18,13 +18,13 @@ RATED_POWER = 30.0       # W per motor (the paper), beat-mean electrical power
 HEADER = (f'{"regime":10} {"f Hz":>4} | {"DI rms°":>7} {"peak°":>6} | {"SINC rms°":>9} '
           f'{"peak°":>6} | {"|u̇| rad/s":>9} {"|i| A":>6} {"P pk W":>7} {"P mean W":>8}')
 
-# Known failures (issue 7 report): the closed loop commands motor speeds beyond the ideal
-# crank's 2πf(1 + |Jα|), the drives saturate at the 14.8 V back-EMF speed (~49 rad/s at the
-# joint) and at the current limit; 16-20 m/s at 5 Hz needs > 30 W per motor even with the
-# ideal crank (robur_hw_sim.sizing). Not strict: the controller is still being tuned.
-_SATURATED = 'drives saturate (back-EMF speed / current limit); see the issue 7 report'
-KNOWN = {('16-20 m/s', 4.0): _SATURATED, ('10-12 m/s', 5.0): _SATURATED,
-         ('16-20 m/s', 5.0): 'needs > 30 W per motor (robur_hw_sim.sizing); ' + _SATURATED}
+# Known failures (issue 7 report). 16-20 m/s at 5 Hz needs > 30 W per motor even with the
+# ideal crank feed-forward (robur_hw_sim.sizing: 49 W); at 4 Hz the closed loop draws ~33 W
+# (ideal crank: 25 W), its commanded motor speeds above the ideal crank's 2πf(1 + |Jα|) and
+# the drives at their current limit and 14.8 V back-EMF speed (~49 rad/s at the joint).
+# Not strict: the controller is still being tuned and may bring 4 Hz within the rating.
+KNOWN = {('16-20 m/s', 4.0): 'closed loop above the 30 W rating, drives at their limits',
+         ('16-20 m/s', 5.0): 'needs > 30 W per motor even with the ideal crank (sizing)'}
 
 
 def row(name, frequency, f):
