@@ -177,7 +177,8 @@ class HwSimNode(Node):
                                               * values['control_period'])))
         self.tick = 0
         self.started = False
-        self.counters = {'rejected_commands': 0, 'stale_commands': 0, 'lockstep_timeouts': 0}
+        self.counters = {'rejected_commands': 0, 'stale_commands': 0, 'future_commands': 0,
+                         'lockstep_timeouts': 0}
         self.last_positions = [0.0] * 4
         # A reliable writer drops unacknowledged samples once its history is full: 1 s of
         # history lets a recorder across a link catch up after a hiccup instead of losing data.
@@ -269,8 +270,10 @@ class HwSimNode(Node):
             return
         stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
         now = self.tick * self.period_ns
-        if stamp < now:
-            self.counters['stale_commands'] += 1
+        if stamp != now:
+            # Only the command computed for this tick advances the simulation: an older one is a
+            # late duplicate, a newer one comes from a node not on this clock.
+            self.counters['stale_commands' if stamp < now else 'future_commands'] += 1
             return
         self.started = True
         self.supervisor.command(setpoints, self.plant.t)

@@ -178,6 +178,23 @@ def test_bad_commands_are_rejected_counted_and_the_setpoint_kept(ros_context, no
     assert [d.u_cmd for d in sim.plant.drives] == before and sim.tick == 0
 
 
+def test_lockstep_advances_only_on_the_command_for_the_current_tick(ros_context, node_factory,
+                                                                    events_executor):
+    sim, stub_node = make_sim(node_factory, events_executor, ros_context)
+    stub = StubController(stub_node)
+    stub.enabled = False
+    ahead = JointState().header.stamp
+    ahead.nanosec = 5 * sim.period_ns           # from a node that is not on the sim clock
+    stub.answer(ahead)
+    assert spin_until(events_executor, lambda: sim.counters['future_commands'] == 1, timeout=5.0)
+    assert sim.tick == 0
+    stub.answer(JointState().header.stamp)      # the command for tick 0
+    assert spin_until(events_executor, lambda: sim.tick == 1, timeout=5.0)
+    stub.answer(JointState().header.stamp)      # a late duplicate of it
+    assert spin_until(events_executor, lambda: sim.counters['stale_commands'] == 1, timeout=5.0)
+    assert sim.tick == 1
+
+
 def test_invalid_startup_parameter_names_it(ros_context):
     with pytest.raises(StartupError, match='physics_rate'):
         HwSimNode(context=ros_context,
