@@ -223,13 +223,19 @@ def test_controller_stops_and_the_simulator_watchdog_holds_and_disarms(ros_conte
         assert s.alive(['hw_sim', 'trajectory_generator']) == []
 
 
+def restart_controller(system):
+    """Destroy the controller and start a new instance; (sim time, its per-tick limits)."""
+    p = system.nodes['controller'].p
+    system.stop_node('controller')
+    restarted = system.sim_time
+    system.start_node('controller')
+    step, accel = (p[k] * p['control_period'] for k in ('max_motor_speed', 'max_motor_accel'))
+    return restarted, step, accel
+
+
 def test_controller_restarted_mid_flight_resumes_without_a_jump(ros_context):
     with flying(ros_context) as s:
-        controller = s.nodes['controller']
-        limit = controller.p['max_motor_speed'] * controller.p['control_period']
-        s.stop_node('controller')
-        restarted = s.sim_time
-        s.start_node('controller')
+        restarted, limit, _ = restart_controller(s)
         assert s.spin_until(lambda: s.controller_state() == 'tracking'
                             and s.sim_time > restarted + 0.01, 10.0)
         settled = s.sim_time + s.nodes['controller'].p['start_blend_time'] + 1.0 / FREQUENCY
@@ -252,11 +258,7 @@ def test_controller_restarted_mid_flight_resumes_without_a_jump(ros_context):
                    'its laws at zero rates, commanding u̇ = 0 to motors turning at 17-33 rad/s')
 def test_controller_restarted_mid_flight_keeps_the_motor_speeds(ros_context):
     with flying(ros_context) as s:
-        controller = s.nodes['controller']
-        accel = controller.p['max_motor_accel'] * controller.p['control_period']
-        s.stop_node('controller')
-        restarted = s.sim_time
-        s.start_node('controller')
+        restarted, _, accel = restart_controller(s)
         assert s.run_until(restarted + 0.2)
         t_cmd, _, velocities = s.log.command_array(restarted)
         t_m, _, _, speeds = s.log.measured(restarted)
