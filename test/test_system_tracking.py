@@ -176,3 +176,13 @@ def test_recorded_run_reads_back_with_the_same_figures(ros_context, tmp_path, re
                 'power_mean'):
         assert replay[key] == pytest.approx(live[key], rel=1e-12, abs=1e-12), key
     assert rms_deg(wing_bag[:, 0]) > 5.0  # the wings flapped
+
+
+def test_lockstep_runs_are_bit_identical(ros_context):
+    generator, hw_sim = regime_parameters(table1.REGIMES[1], table1.PRESET_FREQUENCY)
+    runs = []
+    for _ in range(2):
+        log, start, _, _ = fly(ros_context, generator, hw_sim, duration=1.0)
+        runs.append(log.measured(0.0, 1.0))
+    for first, second in zip(*runs):
+        assert np.array_equal(first, second)
