@@ -16,7 +16,7 @@ RUN = 2.0                # simulated seconds of flight after arming
 BOUND_DEG = 0.5          # RMS tracking error per DOF
 RATED_POWER = 30.0       # W per motor (the paper), beat-mean electrical power
 HEADER = (f'{"regime":10} {"f Hz":>4} | {"DI rms°":>7} {"peak°":>6} | {"SINC rms°":>9} '
-          f'{"peak°":>6} | {"|u̇| rad/s":>9} {"|i| A":>6} {"P pk W":>7} {"P mean W":>8}')
+          f'{"peak°":>6} | {"|u̇| rad/s":>9} {"|i| A":>6} {"P pk W":>7} {"P mean W":>8} | faults')
 
 # Known failures (issue 7 report). 16-20 m/s at 5 Hz needs > 30 W per motor even with the
 # ideal crank feed-forward (robur_hw_sim.sizing: 49 W); at 4 Hz the closed loop draws ~33 W
@@ -30,11 +30,18 @@ KNOWN = {('16-20 m/s', 4.0): 'closed loop above the 30 W rating, drives at their
 def row(name, frequency, f):
     return (f'{name:10} {frequency:4g} | {f["di_rms"]:7.3f} {f["di_peak"]:6.3f} | '
             f'{f["sinc_rms"]:9.3f} {f["sinc_peak"]:6.3f} | {f["speed"]:9.1f} '
-            f'{f["current"]:6.2f} {f["power_peak"]:7.1f} {f["power_mean"]:8.1f}')
+            f'{f["current"]:6.2f} {f["power_peak"]:7.1f} {f["power_mean"]:8.1f} | '
+            f'{_fault_names(f["faults"])}')
+
+
+def _fault_names(codes):
+    from robur_msgs.msg import DriveStatus
+    names = {getattr(DriveStatus, n): n[6:] for n in dir(DriveStatus) if n.startswith('FAULT_')}
+    return ','.join(names[c] for c in codes) or 'none'
 
 
 def fly(ros_context, generator, hw_sim, controller=None, duration=RUN, recorder=None):
-    """Run the system for ``duration`` after arming; returns (system log, measuring start)."""
+    """Fly ``duration`` after arming: (log, measuring start, hw_sim diagnostics, recorder report)."""
     with System(ros_context, generator=generator, hw_sim=hw_sim, controller=controller,
                 recorder=recorder) as system:
         armed = system.start()
