@@ -41,7 +41,8 @@ def _fault_names(codes):
 
 
 def fly(ros_context, generator, hw_sim, controller=None, duration=RUN, recorder=None):
-    """Fly ``duration`` after arming: (log, measuring start, hw_sim diagnostics, recorder report)."""
+    """Fly ``duration`` after arming: (log, measuring start, hw_sim diagnostics, recorder
+    report)."""
     with System(ros_context, generator=generator, hw_sim=hw_sim, controller=controller,
                 recorder=recorder) as system:
         armed = system.start()
@@ -103,7 +104,8 @@ def test_regime_switch_in_flight_is_continuous(ros_context, report_row):
     around = (t[1:] > switched - 0.05) & (t[1:] < switched + blend + 0.05)
     steps = np.abs(np.diff(theta, axis=0))[around].max()
     rate_steps = np.abs(np.diff(theta_dot, axis=0))[around].max()
-    # A smooth θ* moves at most |θ̇|max·Δt per tick; θ̇* at most |θ̈|max·Δt (4 Hz, ≤ 20°: ~13 rad/s²).
+    # A smooth θ* moves at most |θ̇|max·Δt per tick, and θ̇* at most |θ̈|max·Δt: at 4 Hz
+    # |θ̈|max = 2πf |θ̇|max, i.e. 2.5 % of |θ̇|max per tick.
     peak_rate = np.abs(theta_dot).max()
     assert steps <= 1.2 * peak_rate * 1e-3, steps
     assert rate_steps < 0.05 * peak_rate, rate_steps
@@ -112,7 +114,8 @@ def test_regime_switch_in_flight_is_continuous(ros_context, report_row):
     after = figures(s.log, switched + blend + 1.0 / table1.PRESET_FREQUENCY)
     during = figures(s.log, switched)
     report_row('regime switch 7 -> 11 m/s in flight', f'{"":10} {"":4} ' + HEADER[16:],
-               row('after', 4.0, after) + f'   (peak during the blend: DI {during["di_peak"]:.3f}°)')
+               row('after', 4.0, after)
+               + f'   (peak during the blend: DI {during["di_peak"]:.3f}°)')
     assert after['di_rms'] < BOUND_DEG and after['sinc_rms'] < BOUND_DEG, after
     # The new amplitude is flown.
     t_m, wing, _, _ = s.log.measured(switched + blend + 0.25)

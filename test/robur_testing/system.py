@@ -76,7 +76,7 @@ class Log:
         return sum(1 for m in self.diagnostics[since:] for s in m.status if s.name == name)
 
     def measured(self, start=0.0, end=math.inf):
-        """(t, wing angles (n, 2), motor positions (n, 4), motor speeds (n, 4)), start ≤ t ≤ end.
+        """(t, wing angles (n, 2), motor positions (n, 4), motor speeds (n, 4)) for start ≤ t ≤ end.
 
         One sample per stamp (hw_sim re-publishes a stamp while it waits).
         """
@@ -127,7 +127,7 @@ class Log:
         return a[:, 0], a[:, 1:5], a[:, 5:9]
 
     def wing_state_array(self, start=0.0):
-        """(t, α̇ (n, 2), θ_desired (n, 2), θ̇_desired (n, 2)) of /wing/state (mechanism space)."""
+        """(t, α̇, θ_desired, θ̇_desired), each (n, 2), of /wing/state (mechanism space)."""
         rows = [[_stamp(m), m.front.alpha_dot, m.rear.alpha_dot, m.front.theta_desired,
                  m.rear.theta_desired, m.front.theta_dot_desired, m.rear.theta_dot_desired]
                 for m in self.wing_states if _stamp(m) >= start]
