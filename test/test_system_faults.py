@@ -65,8 +65,8 @@ def assert_safe_stop(system, faulted, code):
             assert abs(d.current) <= hold + 1e-9, (k, d.current)
 
 
-def stamp_now(system, ahead=0.0):
-    t = system.sim_time + ahead
+def stamp_now(system):
+    t = system.sim_time
     return Time(sec=int(t), nanosec=int(round((t - int(t)) * 1e9)) % 1_000_000_000)
 
 
@@ -95,20 +95,28 @@ def test_non_finite_motor_commands_are_rejected_and_the_flight_goes_on(ros_conte
 @pytest.mark.xfail(strict=False, reason='hw_sim bug (issue 7 report): finite but out-of-range '
                    'setpoints are accepted; it only clamps the velocity reference')
 def test_out_of_range_motor_commands_are_rejected(ros_context):
-    with flying(ros_context, warmup=0.5) as s:
+    with flying(ros_context, warmup=0.5, hw_sim={'lockstep_timeout': 1.0}) as s:
         hw = s.nodes['hw_sim']
+        # Pause the lockstep (hw_sim now waits for the command of its tick), then send
+        # commands stamped exactly for that tick, as the controller would.
+        s.stop_node('controller')
         pub = s.probe.create_publisher(JointState, '/motor_commands', 10)
+        assert s.spin_until(lambda: pub.get_subscription_count() >= 1, 5.0)
+        kept = [(d.u_cmd, d.w_cmd) for d in hw.plant.drives]
         u = [d.enc for d in hw.plant.drives]
-        # A stamp ahead of the simulator: a command it would take for the current tick.
-        for positions, velocities in (([x + 1e3 for x in u], [0.0] * 4),
-                                      (u, [1e4, -1e4, 1e4, -1e4])):
+        tick = hw.tick * hw.period_ns
+        for positions, velocities in (([x + 1e3 for x in u], [0.0] * 4),     # 1000 rad away
+                                      (u, [1e4, -1e4, 1e4, -1e4])):         # 10^4 rad/s
+            stamp = Time(sec=tick // 1_000_000_000, nanosec=tick % 1_000_000_000)
+            rejected = hw.counters['rejected_commands']
             pub.publish(JointState(name=list(MOTORS), position=positions, velocity=velocities,
-                                   header=Header(stamp=stamp_now(s, 10.0))))
-        s.spin_until(lambda: hw.counters['rejected_commands'] >= 2, 5.0)
-        assert s.run_for(0.3)
-        assert hw.counters['rejected_commands'] == 2
-        assert all(abs(d.w_est) < hw.plant.params.drive.max_speed for d in hw.plant.drives)
-        assert s.alive() == []
+                                   header=Header(stamp=stamp)))
+            assert s.spin_until(lambda: hw.counters['rejected_commands'] > rejected
+                                or hw.tick * hw.period_ns > tick, 5.0)
+            tick = hw.tick * hw.period_ns
+        assert hw.counters['rejected_commands'] == 2, hw.counters
+        assert [(d.u_cmd, d.w_cmd) for d in hw.plant.drives] == kept
+        assert s.alive(['hw_sim', 'trajectory_generator']) == []
 
 
 def bad_window(kind, start):
