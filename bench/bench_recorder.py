@@ -20,6 +20,8 @@ import tempfile
 import textwrap
 import time
 
+from benchlib import report
+
 PUBLISHER = textwrap.dedent('''
     import sys, time
     import rclpy
@@ -257,6 +259,16 @@ def main(argv=None) -> int:
     met = best['recorder'] >= 20000 and ratio >= 0.8
     print(f"targets (>= 20,000 msg/s with zero loss, >= 0.8x the bare subscriber): "
           f"{'met' if met else 'NOT met'}")
+    report('recorder', [
+        ('zero-loss JointState msg/s', f"{best['recorder']:,.0f}", 'bare raw subscriber',
+         f"{best['bare']:,.0f}", f'{ratio:.2f}x', '>= 20,000 and >= 0.8x'),
+        ('CPU us per message', f"{cpu['recorder']:.1f}", 'bare raw subscriber',
+         f"{cpu['bare']:.1f}", f"{cpu['bare'] / cpu['recorder']:.2f}x", '(throughput ratio)'),
+        ('flood msg/s', f"{flood['recorder']['rate']:,.0f}", 'bare mcap writer (no ROS)',
+         f'{mcap_rate:,.0f}', f"{flood['recorder']['rate'] / mcap_rate:.2f}x", ''),
+        ('recorder RSS MB (start -> end)', f'{rss[0][0]:.1f} -> {rss[-1][1]:.1f}', '', '', '',
+         'flat'),
+    ])
     return 0
 
 
