@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Create .venv when missing and install the pinned requirements into it.
-# A re-run with requirements.txt unchanged installs nothing (a stamp file
-# records the hash of what was installed).
+# A re-run with requirements.txt and constraints.txt unchanged installs nothing
+# (a stamp file records the hash of what was installed).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 venv="${ROBUR_VENV:-$root/.venv}"
@@ -15,13 +15,13 @@ fi
 touch "$venv/COLCON_IGNORE"
 
 stamp="$venv/.robur-requirements.sha256"
-want="$(sha256sum "$root/requirements.txt" | cut -d' ' -f1)"
+want="$(cat "$root/requirements.txt" "$root/constraints.txt" | sha256sum | cut -d' ' -f1)"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
   echo "setup: requirements unchanged, nothing to install"
 else
   echo "setup: installing pinned requirements (first run: about a minute)"
   # pip warns about this machine's extra (absent) index locations: noise, filtered.
-  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/requirements.txt" \
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/requirements.txt" -c "$root/constraints.txt" \
     2> >(grep -v '^WARNING: Location' >&2)
   "$venv/bin/python" "$root/tools/fix_cmake_exports.py" "$venv"
   echo "$want" > "$stamp"
