@@ -248,6 +248,8 @@ def cmd_sizing(args) -> int:
     from robur_bringup.progress import Progress
     sizing = _lazy('robur_hw_sim.sizing')
     table1 = _lazy('robur_kinematics.table1')
+    reports = _lazy('robur_kinematics.reports')
+    print(reports.format_reachability(reports.reachability()) + '\n')
     # sizing.run_all() case by case, for the progress bar (about 3 s in all).
     cases = [(regime, f) for regime in table1.REGIMES for f in sizing.FREQUENCIES]
     bar = Progress(len(cases), 'sizing', unit='cases')

@@ -160,3 +160,19 @@ def test_figure5_writes_the_figure(tmp_path, capfd):
     out = tmp_path / 'fig5.png'
     assert main(['figure5', '-o', str(out)]) == 0
     assert out.read_bytes()[:4] == b'\x89PNG'
+
+
+def test_figure5_draws_the_papers_figure(tmp_path, capfd):
+    out = tmp_path / 'fig5.png'
+    assert main(['figure5', '-o', str(out)]) == 0
+    assert out.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and out.stat().st_size > 10_000
+
+
+def test_sizing_prints_reachability_then_torque_and_power(capfd):
+    assert main(['sizing']) == 0
+    text = capfd.readouterr().out
+    reach, _, sizing = text.partition('Sizing:')
+    assert 'reachability' in reach and reach.count(' yes ') == 6, reach
+    rows = [line for line in sizing.splitlines() if line.split()[:1] and line.split()[0] in
+            ('6-8', '10-12', '16-20') and len(line.split()) > 20]
+    assert len(rows) == 9, sizing
