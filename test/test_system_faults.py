@@ -92,8 +92,6 @@ def test_non_finite_motor_commands_are_rejected_and_the_flight_goes_on(ros_conte
         assert f['di_rms'] < 0.5 and f['sinc_rms'] < 0.5, f
 
 
-@pytest.mark.xfail(strict=False, reason='hw_sim bug (issue 7 report): finite but out-of-range '
-                   'setpoints are accepted; it only clamps the velocity reference')
 def test_out_of_range_motor_commands_are_rejected(ros_context):
     with flying(ros_context, warmup=0.5, hw_sim={'lockstep_timeout': 1.0}) as s:
         hw = s.nodes['hw_sim']
@@ -108,13 +106,13 @@ def test_out_of_range_motor_commands_are_rejected(ros_context):
         for positions, velocities in (([x + 1e3 for x in u], [0.0] * 4),     # 1000 rad away
                                       (u, [1e4, -1e4, 1e4, -1e4])):         # 10^4 rad/s
             stamp = Time(sec=tick // 1_000_000_000, nanosec=tick % 1_000_000_000)
-            rejected = hw.counters['rejected_commands']
             pub.publish(JointState(name=list(MOTORS), position=positions, velocity=velocities,
                                    header=Header(stamp=stamp)))
-            assert s.spin_until(lambda: hw.counters['rejected_commands'] > rejected
-                                or hw.tick * hw.period_ns > tick, 5.0)
+            # Rejected, yet it closes its tick (the lockstep does not stall to its timeout).
+            assert s.spin_until(lambda: hw.tick * hw.period_ns > tick, 0.5)
             tick = hw.tick * hw.period_ns
-        assert hw.counters['rejected_commands'] == 2, hw.counters
+        assert hw.counters['rejected_out_of_range'] == 2, hw.counters
+        assert hw.counters['rejected_commands'] == 0 == hw.counters['lockstep_timeouts']
         assert [(d.u_cmd, d.w_cmd) for d in hw.plant.drives] == kept
         assert s.alive(['hw_sim', 'trajectory_generator']) == []
 
@@ -262,8 +260,6 @@ def test_controller_restarted_mid_flight_resumes_without_a_jump(ros_context):
         assert s.alive() == []
 
 
-@pytest.mark.xfail(strict=False, reason='controller bug (issue 7 report): a new instance starts '
-                   'its laws at zero rates, commanding u̇ = 0 to motors turning at 17-33 rad/s')
 def test_controller_restarted_mid_flight_keeps_the_motor_speeds(ros_context):
     with flying(ros_context) as s:
         restarted, _, accel = restart_controller(s)

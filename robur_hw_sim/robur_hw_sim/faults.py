@@ -42,10 +42,14 @@ class FaultParams:
     stuck_time: float = 0.1            # s ... for this long is stuck
     encoder_missed: int = 50           # consecutive missing encoder samples
     min_voltage: float = 12.0          # V, under-voltage trip (3.0 V/cell on 4S)
+    # A commanded |u̇| above the drive's clamp (DriveParams.max_speed) × (1 + this) is rejected:
+    # robur_control's own limit (max_motor_speed, 80 rad/s) sits above the 60 rad/s clamp, and
+    # the drive clamps what lies between.
+    speed_margin: float = 0.5
 
     def validate(self):
         for name in ('watchdog_timeout', 'overcurrent_time', 'following_error', 'stuck_speed',
-                     'stuck_time', 'encoder_missed', 'min_voltage'):
+                     'stuck_time', 'encoder_missed', 'min_voltage', 'speed_margin'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f'fault parameter {name} must be finite and > 0, got {value!r}')
@@ -76,6 +80,28 @@ class Supervisor:
         if self.armed:
             for drive, (u, w, tau) in zip(self.plant.drives, setpoints):
                 drive.command(u, w, t, tau)
+
+    def out_of_range(self, setpoints, t):
+        """Why setpoints [(u, u̇, τ)] × 4 at time t are out of range: (motor index, reason) or None.
+
+        Only drives that follow commands (ACTIVE) are checked. Out of range: |u̇| above the
+        drive's speed clamp × (1 + ``speed_margin``), or a position step, a u farther than
+        ``following_error`` from both the encoder reading and the drive's present target. A
+        stuck or current-limited rotor lags its target while the controller's commands stay
+        continuous: those commands are accepted, so the STUCK and OVER_CURRENT trips still
+        name the cause instead of the watchdog that rejected commands would starve.
+        """
+        bound = self.params.following_error
+        for k, (drive, (u, w, _)) in enumerate(zip(self.plant.drives, setpoints)):
+            if drive.mode != ACTIVE:
+                continue
+            if abs(w) > drive.max_speed * (1.0 + self.params.speed_margin):
+                return k, f'|velocity| {abs(w):.6g} rad/s above the drive limit ' \
+                          f'{drive.max_speed:g} rad/s (+{self.params.speed_margin:.0%})'
+            if abs(u - drive.enc) > bound and abs(u - self._target(drive, t)) > bound:
+                return k, f'position {u:.6g} rad steps more than {bound:g} rad from the ' \
+                          f'encoder {drive.enc:.6g} rad'
+        return None
 
     def arm(self, on, t):
         """Arm or disarm; returns (success, message). Arming clears latched faults."""
@@ -184,12 +210,15 @@ class Supervisor:
             elif self._held(self._lagging_since, k, self._lagging(drive, t), t, p.stuck_time):
                 self._trip(k, Fault.STUCK)
 
-    def _lagging(self, drive, t):
+    @staticmethod
+    def _target(drive, t):
+        """The position drive is told to be at, time t (its setpoint extrapolated, or the hold)."""
         if drive.mode == ACTIVE:
-            target = drive.u_cmd + drive.w_cmd * (t - drive.t_cmd)
-        else:
-            target = drive.u_hold
-        return (abs(target - drive.enc) > self.params.following_error
+            return drive.u_cmd + drive.w_cmd * (t - drive.t_cmd)
+        return drive.u_hold
+
+    def _lagging(self, drive, t):
+        return (abs(self._target(drive, t) - drive.enc) > self.params.following_error
                 and abs(drive.w_est) < self.params.stuck_speed)
 
     @staticmethod

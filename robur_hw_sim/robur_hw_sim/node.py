@@ -10,7 +10,8 @@ with ``sim_time: true``, /clock. Services ~/arm (std_srvs/SetBool) and ~/inject_
 
 Lockstep (``sim_time: true``, common.md): for tick k the node publishes /joint_states
 stamped t_k, then /clock = t_k, and integrates t_k → t_k+1 once the command stamped
-t_k arrived, or after ``lockstep_timeout`` wall seconds without it (counted). Before
+t_k arrived (a rejected one, malformed or out of range, closes the tick too, with the last
+valid setpoint), or after ``lockstep_timeout`` wall seconds without it (counted). Before
 the first command it does not advance and re-publishes state and clock at
 ``idle_rate``. With ``sim_time: false`` it advances against the wall clock scaled by
 ``real_time_factor`` and stamps with wall time.
@@ -83,6 +84,7 @@ TOP = {
     'diagnostics_rate': (1.0, '/diagnostics rate in sim time, Hz', (0.01, 100.0), True),
     'seed': (1, 'seed of the injected encoder noise/dropout', (0, 2**31 - 1), True),
 }
+GEOMETRY = ('geometry.a', 'geometry.b', 'geometry.L')
 GROUPS = {'drive': DriveParams, 'aero': AeroParams, 'inertia': InertiaParams,
           'thermal': ThermalParams, 'faults': FaultParams}
 SKIP = {'aero': ('flight_speed',)}   # set by the top-level parameter
@@ -96,6 +98,22 @@ def _group_parameters():
                 continue
             yield f'{group}.{f.name}', f.default, f'{cls.__name__}.{f.name} (see robur_hw_sim.' \
                 f'{cls.__module__.rsplit(".", 1)[-1]}; SI units, rad)'
+
+
+def _geometry_culprit(values):
+    """The geometry.* parameter to blame: the one whose default alone makes the geometry valid.
+
+    A geometry condition relates several lengths (b < a, L > √2·b), so the one named is the
+    one changed from its default; failing that, the first changed one.
+    """
+    changed = [n for n in GEOMETRY if values[n] != TOP[n][0]]
+    for name in changed:
+        try:
+            Geometry(*(TOP[n][0] if n == name else values[n] for n in GEOMETRY))
+            return name
+        except ValueError:
+            continue
+    return changed[0] if changed else GEOMETRY[0]
 
 
 def build_models(values):
@@ -118,9 +136,10 @@ def build_models(values):
     check('control_period', abs(substeps - round(substeps)) < 1e-6 and round(substeps) >= 1,
           'physics_rate × control_period must be a whole number of steps')
     try:
-        geometry = Geometry(values['geometry.a'], values['geometry.b'], values['geometry.L'])
+        geometry = Geometry(*(values[n] for n in GEOMETRY))
     except ValueError as exc:
-        raise StartupError(f'parameter geometry.a/b/L: {exc}') from None
+        name = _geometry_culprit(values)
+        raise StartupError(f'parameter {name}={values[name]!r}: {exc}') from None
     groups = {}
     for group, cls in GROUPS.items():
         kwargs = {f.name: values[f'{group}.{f.name}'] for f in fields(cls)
@@ -177,8 +196,8 @@ class HwSimNode(Node):
                                               * values['control_period'])))
         self.tick = 0
         self.started = False
-        self.counters = {'rejected_commands': 0, 'stale_commands': 0, 'future_commands': 0,
-                         'lockstep_timeouts': 0}
+        self.counters = {'rejected_commands': 0, 'rejected_out_of_range': 0, 'stale_commands': 0,
+                         'future_commands': 0, 'lockstep_timeouts': 0}
         self.last_positions = [0.0] * 4
         # A reliable writer drops unacknowledged samples once its history is full: 1 s of
         # history lets a recorder across a link catch up after a hiccup instead of losing data.
@@ -259,17 +278,24 @@ class HwSimNode(Node):
 
     def _on_command(self, msg):
         setpoints = self._parse(msg)
+        valid = setpoints is not None and self._in_range(setpoints)
         if setpoints is None:
             self.counters['rejected_commands'] += 1
             self.get_logger().warning('rejected /motor_commands (unknown joint, NaN/inf or '
                                       'inconsistent lengths); last valid setpoint kept',
                                       throttle_duration_sec=1.0)
-            return
         if not self.sim_time:
-            self.supervisor.command(setpoints, self.plant.t)
+            if valid:
+                self.supervisor.command(setpoints, self.plant.t)
             return
         stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
         now = self.tick * self.period_ns
+        if not valid:
+            # A rejected command computed for this tick still closes it (with the last valid
+            # setpoint): waiting for another would stall the lockstep until its timeout.
+            if stamp == now and self.started:
+                self._advance()
+            return
         if stamp != now:
             # Only the command computed for this tick advances the simulation: an older one is a
             # late duplicate, a newer one comes from a node not on this clock.
@@ -278,6 +304,16 @@ class HwSimNode(Node):
         self.started = True
         self.supervisor.command(setpoints, self.plant.t)
         self._advance()
+
+    def _in_range(self, setpoints):
+        """False (counted, logged) if a setpoint is beyond what the drives accept (faults.py)."""
+        bad = self.supervisor.out_of_range(setpoints, self.plant.t)
+        if bad is None:
+            return True
+        self.counters['rejected_out_of_range'] += 1
+        self.get_logger().warning(f'rejected /motor_commands: {MOTORS[bad[0]]} {bad[1]}; last '
+                                  'valid setpoint kept', throttle_duration_sec=1.0)
+        return False
 
     # -- time ------------------------------------------------------------------------
 
@@ -375,7 +411,8 @@ class HwSimNode(Node):
         level = DiagnosticStatus.OK
         if any(sup.faults):
             level = DiagnosticStatus.ERROR
-        elif self.counters['rejected_commands'] or self.counters['lockstep_timeouts']:
+        elif self.counters['rejected_commands'] or self.counters['rejected_out_of_range'] \
+                or self.counters['lockstep_timeouts']:
             level = DiagnosticStatus.WARN
         status = DiagnosticStatus(level=level, name='hw_sim', hardware_id='robur_hw_sim',
                                   message='armed' if sup.armed else 'disarmed',

@@ -148,3 +148,45 @@ def test_injected_trip_stops_the_drive_until_cleared(rig):
     assert not sup.armed and not sup.arm(True, plant.t)[0]
     sup.inject(0, Injection.CLEAR, 0.0)
     assert sup.arm(True, plant.t)[0] and plant.drives[0].mode == ACTIVE
+
+
+
+def test_out_of_range_setpoints_are_named_and_continuous_ones_accepted(rig):
+    plant, sup, command = armed_and_flapping(rig)
+    t = plant.t
+    good = command.setpoints(t)
+    assert sup.out_of_range(good, t) is None
+    limit = plant.drives[0].max_speed * (1.0 + sup.params.speed_margin)
+    fast = list(good)
+    fast[2] = (good[2][0], -1.01 * limit, 0.0)
+    k, why = sup.out_of_range(fast, t)
+    assert k == 2 and 'velocity' in why
+    fast[2] = (good[2][0], -0.99 * limit, 0.0)     # within the margin: the drive clamps it
+    assert sup.out_of_range(fast, t) is None
+    far = list(good)
+    far[1] = (plant.drives[1].enc + 1.5 * sup.params.following_error, good[1][1], 0.0)
+    k, why = sup.out_of_range(far, t)
+    assert k == 1 and 'encoder' in why
+    sup.arm(False, t)                              # holding drives ignore commands: not judged
+    fast[2] = (good[2][0], 1e4, 0.0)
+    assert sup.out_of_range(far, t) is None and sup.out_of_range(fast, t) is None
+
+
+def test_a_stuck_motor_trips_stuck_not_the_watchdog_of_rejected_commands(rig):
+    # Its commands run away from the blocked encoder but stay continuous with the drive's
+    # target, so they are accepted and the STUCK diagnosis is not starved by rejections.
+    plant, sup, command = armed_and_flapping(rig)
+    sup.inject(1, Injection.STUCK, 0.0)
+    rejected, gap = 0, 0.0
+    for _ in range(300):                          # the node's path: judge, then latch
+        t = plant.t
+        setpoints = command.setpoints(t)
+        gap = max(gap, abs(setpoints[1][0] - plant.drives[1].enc))
+        if sup.out_of_range(setpoints, t) is None:
+            sup.command(setpoints, t)
+        else:
+            rejected += 1
+        sup.check(t)
+        plant.advance(10)
+    assert gap > sup.params.following_error
+    assert sup.faults[1] == Fault.STUCK and sup.watchdog_events == 0 and rejected == 0

@@ -2,6 +2,7 @@
 import math
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.parameter import Parameter
 from robur_kinematics import DEFAULT_GEOMETRY as G
 from robur_msgs.msg import DriveStatus, DrivesStatus
@@ -195,17 +196,57 @@ def test_lockstep_advances_only_on_the_command_for_the_current_tick(ros_context,
     assert sim.tick == 1
 
 
+def test_out_of_range_command_is_rejected_yet_closes_its_tick(ros_context, node_factory,
+                                                              events_executor):
+    sim, stub_node = make_sim(node_factory, events_executor, ros_context, diagnostics_rate=100.0,
+                              lockstep_timeout=30.0)
+    stub = StubController(stub_node)
+    diagnostics = []
+    stub_node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
+    assert call(events_executor, stub.arm, SetBool.Request(data=True)).success
+    stub.answer(JointState().header.stamp)
+    assert spin_until(events_executor, lambda: sim.tick >= 50, timeout=10.0)
+    stub.enabled = False
+    assert spin_until(events_executor, lambda: stub.states[-1].header.stamp.nanosec
+                      == sim.tick * sim.period_ns, timeout=5.0)
+    kept = [(d.u_cmd, d.w_cmd, d.t_cmd) for d in sim.plant.drives]
+    for jump, speed in ((1e3, 0.0), (0.0, 1e4)):
+        tick = sim.tick
+        enc = [d.enc for d in sim.plant.drives]
+        stub.pub.publish(JointState(header=stub.states[-1].header, name=list(MOTORS),
+                                    position=[u + jump for u in enc], velocity=[speed] * 4))
+        # Closed at once with the last valid setpoint, long before the 30 s lockstep timeout.
+        assert spin_until(events_executor, lambda: stub.states[-1].header.stamp.nanosec
+                          == (tick + 1) * sim.period_ns, timeout=5.0)
+        assert sim.tick == tick + 1
+    assert sim.counters['rejected_out_of_range'] == 2
+    assert sim.counters['rejected_commands'] == 0 == sim.counters['lockstep_timeouts']
+    assert [(d.u_cmd, d.w_cmd, d.t_cmd) for d in sim.plant.drives] == kept
+    stub.enabled = True
+    stub.answer(stub.states[-1].header.stamp)      # a valid command again: the flight goes on
+    assert spin_until(events_executor, lambda: sim.tick >= 70, timeout=10.0)
+
+    def shown():
+        values = {kv.key: kv.value for m in diagnostics[-1:] for kv in m.status[0].values}
+        return values.get('rejected_out_of_range') == '2'
+    assert spin_until(events_executor, shown, timeout=5.0)
+    assert diagnostics[-1].status[0].level == DiagnosticStatus.WARN
+
+
 def test_invalid_startup_parameter_names_it(ros_context):
     with pytest.raises(StartupError, match='physics_rate'):
         HwSimNode(context=ros_context,
                   parameter_overrides=[Parameter('physics_rate', value=6000.5)])
+    for name, value in (('geometry.b', 0.031), ('geometry.a', 0.017), ('geometry.L', 0.02)):
+        with pytest.raises(StartupError, match=rf'^parameter {name}=.*: Geometry'):
+            HwSimNode(context=ros_context, parameter_overrides=[Parameter(name, value=value)])
     with pytest.raises(StartupError, match='drive.resistance'):
         HwSimNode(context=ros_context,
                   parameter_overrides=[Parameter('drive.resistance', value=-1.0)])
 
 
 def test_main_exits_2_on_bad_parameters(capsys):
-    for arg, name in (('geometry.b:=0.05', 'geometry'), ('physics_rate:=100.0', 'physics_rate'),
+    for arg, name in (('geometry.b:=0.05', 'geometry.b='), ('physics_rate:=100.0', 'physics_rate'),
                       ('physics_rate:=fast', 'physics_rate')):
         assert main(['--ros-args', '-p', arg]) == 2
         err = capsys.readouterr().err
