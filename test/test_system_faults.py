@@ -247,7 +247,9 @@ def test_controller_restarted_mid_flight_resumes_without_a_jump(ros_context):
         settled = s.sim_time + s.nodes['controller'].p['start_blend_time'] + 1.0 / FREQUENCY
         assert s.run_until(settled + 0.5)
         t_cmd, positions, _ = s.log.command_array(restarted - 0.05)
-        steps = np.abs(np.diff(positions, axis=0)).max()
+        # Per tick (hw_sim may advance a tick without a command while the controller is down).
+        ticks = np.round(np.diff(t_cmd) / s.nodes['controller'].p['control_period'])[:, None]
+        steps = (np.abs(np.diff(positions, axis=0)) / ticks).max()
         assert steps <= limit * 1.01, steps  # no jump across the restart
         t_m, _, u, _ = s.log.measured(restarted - 0.05)
         first_new = np.searchsorted(t_cmd, restarted)
@@ -297,7 +299,8 @@ def test_drive_fault_gives_a_safe_stop_and_the_nodes_keep_running(ros_context, k
         assert hw.supervisor.fault_events >= 1
         values = hw_counters(s, armed='False')
         assert DriveStatus.FAULT_NONE != code and values['armed'] == 'False'
-        assert s.controller_state() in ('tracking', 'resting')
+        # Drives disarmed: the controller follows the held motors, ready for a re-arm.
+        assert s.controller_state() == 'ready'
         assert all(math.isfinite(x) for m in s.log.joint_states[-100:] for x in m.position)
         assert all(math.isfinite(x) for m in s.log.commands[-100:] for x in m.position)
         assert s.alive() == []

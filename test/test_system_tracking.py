@@ -83,6 +83,29 @@ def test_tracks_every_table1_regime(ros_context, report_row, regime, frequency):
     check_ratings(f)
 
 
+def test_arming_gives_no_jump_in_the_motor_commands(ros_context, report_row):
+    generator, hw_sim = regime_parameters(table1.REGIMES[1], table1.PRESET_FREQUENCY)
+    with System(ros_context, generator=generator, hw_sim=hw_sim) as s:
+        s.run_until(1.0)  # disarmed for a while: the held motors and the controller agree
+        armed = s.start()
+        assert s.run_until(armed + 0.2)
+        p = s.nodes['controller'].p
+    t_cmd, positions, velocities = s.log.command_array(0.0)
+    t_m, _, u, _ = s.log.measured(0.0)
+    at = np.searchsorted(t_cmd, armed)
+    gap = np.abs(positions[:at + 1] - u[np.searchsorted(t_m, t_cmd[:at + 1])]).max()
+    around = slice(max(at - 50, 0), at + 200)
+    steps = np.abs(np.diff(positions[around], axis=0)).max()
+    rate_steps = np.abs(np.diff(velocities[around], axis=0)).max()
+    report_row('arming: commanded vs measured motor positions up to arming, steps around it',
+               f'{"max |u_cmd − u| rad":>20} {"max |Δu_cmd| rad":>17} {"max |Δu̇_cmd| rad/s":>19}',
+               f'{gap:20.5f} {steps:17.5f} {rate_steps:19.3f}')
+    period = p['control_period']
+    assert gap < 1e-3, gap  # the setpoints follow the held motors while disarmed
+    assert steps <= 1.01 * p['max_motor_speed'] * period, steps
+    assert rate_steps <= 1.01 * p['max_motor_accel'] * period, rate_steps
+
+
 def test_regime_switch_in_flight_is_continuous(ros_context, report_row):
     slow, fast = table1.REGIMES[0], table1.REGIMES[1]
     generator, hw_sim = regime_parameters(slow, table1.PRESET_FREQUENCY)

@@ -4,12 +4,13 @@ Thin shell over ``robur_control.tracker`` (state machine, references, measuremen
 and ``robur_control.law`` (the control law per mechanism).
 
 Topics: subscribes ``/wing/trajectory`` (trajectory_msgs/JointTrajectory) and
-``/joint_states`` (sensor_msgs/JointState: motor_1..4, dihedral,
-shoulder_incidence); publishes ``/motor_commands`` (sensor_msgs/JointState
+``/joint_states`` (sensor_msgs/JointState: motor_1..4 positions and velocities,
+dihedral, shoulder_incidence) and ``/drives/status`` (robur_msgs/DrivesStatus: until
+every drive reports ``armed`` the laws follow the measurement); publishes ``/motor_commands`` (sensor_msgs/JointState
 motor_1..4, position rad, velocity rad/s, stamped with the tick), ``/wing/state``
 (robur_msgs/WingState) and ``/diagnostics`` (status ``controller``, key ``state``:
-waiting_for_joint_states | waiting_for_trajectory | tracking | resting, plus
-counters).
+waiting_for_joint_states | waiting_for_trajectory | ready (a trajectory is in force,
+drives not armed: arm now) | tracking | resting, plus counters).
 
 Ticks are on the ``control_period`` grid of the node clock. With
 ``use_sim_time`` the node runs in lockstep (common.md): the tick for t_k runs
@@ -30,7 +31,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.duration import Duration
 from rclpy.node import Node
-from robur_msgs.msg import MechanismState, WingState
+from robur_msgs.msg import DrivesStatus, MechanismState, WingState
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
@@ -86,6 +87,7 @@ class ControllerNode(Node):
         self.period_ns = round(self.p['control_period'] * NS)
         self.lockstep = self.get_parameter('use_sim_time').value
         self.measurement = None
+        self.drives_armed = False  # no /drives/status yet: not armed
         self.measured_ns = -1
         self.last_tick_ns = -1
         self.last_command = None
@@ -105,6 +107,7 @@ class ControllerNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(JointState, '/joint_states', self._on_joint_states, 10)
         self.create_subscription(JointTrajectory, '/wing/trajectory', self._on_trajectory, 10)
+        self.create_subscription(DrivesStatus, '/drives/status', self._on_drives, 10)
         self.create_timer(self.p['control_period'], self._on_timer)
         if self.lockstep:
             # A ROS-time timer on EventsExecutor can miss single 1 ms clock steps after a
@@ -166,19 +169,24 @@ class ControllerNode(Node):
         if refused:
             self._reject(f'rejected_{refused[0]}', f'trajectory rejected: {refused[1]}')
 
+    def _on_drives(self, msg):
+        self.drives_armed = bool(msg.drives) and all(d.armed for d in msg.drives)
+
     def _on_joint_states(self, msg):
         values = dict(zip(msg.name, msg.position))
+        speeds = dict(zip(msg.name, msg.velocity)) if len(msg.velocity) == len(msg.name) else {}
         try:
             u = [values[m] for m in MOTORS]
+            u_dot = [speeds.get(m, 0.0) for m in MOTORS]
             wings = (values['dihedral'], values['shoulder_incidence']) \
                 if self.p['measurement'] == 'wing_encoders' else (0.0, 0.0)
         except KeyError as missing:
             self._reject('rejected_joint_states', f'joint state without {missing}')
             return
-        if not all(math.isfinite(x) for x in u + list(wings)):
-            self._reject('rejected_joint_states', 'joint state with a NaN or infinite position')
+        if not all(math.isfinite(x) for x in u + u_dot + list(wings)):
+            self._reject('rejected_joint_states', 'joint state with a NaN or infinite value')
             return
-        self.measurement = Measurement(u, *wings)
+        self.measurement = Measurement(u, *wings, u_dot)
         self.measured_ns = stamp_ns(msg.header.stamp)
         if not self.lockstep:
             return
@@ -215,7 +223,7 @@ class ControllerNode(Node):
 
     def _tick(self, tick_ns):
         self.pending_ns = None
-        result = self.tracker.tick(tick_ns, self.measurement)
+        result = self.tracker.tick(tick_ns, self.measurement, self.drives_armed)
         front, rear = result.commands
         positions = [front.u1, front.u2, rear.u1, rear.u2]
         velocities = [front.u1_dot, front.u2_dot, rear.u1_dot, rear.u2_dot]
@@ -264,7 +272,8 @@ class ControllerNode(Node):
         state = self.tracker.state
         self.reported_state = state
         values = dict({'state': state, 'mode': self.p['mode'], 'ticks': self.ticks,
-                       'lockstep': self.lockstep}, **self.counters)
+                       'lockstep': self.lockstep, 'drives_armed': self.drives_armed},
+                      **self.counters)
         self.diag_pub.publish(diagnostics('controller', state == 'tracking', state, values,
                                           self.get_clock().now()))
 

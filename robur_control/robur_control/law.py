@@ -133,18 +133,38 @@ class MechanismLaw:
             alpha_dot = (theta_dot_c - j_phi * phi_dot) / safe
         if not (math.isfinite(alpha_dot) and math.isfinite(phi_dot)):
             alpha_dot, phi_dot, singular = self.alpha_dot, self.phi_dot, True
+        return self._advance(alpha_dot, phi_dot, j_alpha, j_phi, singular)
+
+    def follow(self, alpha, phi, alpha_dot, phi_dot):
+        """Drives not armed: restart from the measured motion and command it as it is.
+
+        Nothing is integrated against motors that do not move, so the command at
+        arming is the measured configuration and rates (no catch-up).
+        """
+        self.reset(alpha, phi, alpha_dot, phi_dot)
+        _, j_alpha, j_phi = self.g.theta_jacobian_scalar(self.alpha, self.phi)
+        return self._command(j_alpha, j_phi, False, False, False)
+
+    def _advance(self, alpha_dot, phi_dot, j_alpha, j_phi, singular):
+        """Limit (α̇, ϕ̇), integrate over the tick and give the ``Command``."""
+        dt = self.c.period
         alpha_dot, phi_dot, speed_sat, accel_sat = self._limit(alpha_dot, phi_dot, j_alpha, j_phi)
         alpha = self.alpha + alpha_dot * dt
         phi = self.phi + phi_dot * dt
-        if abs(phi) > self.phi_limit:  # the workspace edge: stop ϕ there
-            phi = math.copysign(self.phi_limit, phi)
+        # The workspace edge: stop ϕ there; from a start beyond it (a measured one), only inward.
+        edge = max(self.phi_limit, abs(self.phi))
+        if abs(phi) > edge:
+            phi = math.copysign(edge, phi)
             phi_dot = (phi - self.phi) / dt
         self.alpha, self.phi, self.alpha_dot, self.phi_dot = alpha, phi, alpha_dot, phi_dot
-        self.theta = theta = self.g.theta_jacobian_scalar(alpha, phi)[0]
-        half = theta + phi
-        return Command(alpha, phi, alpha_dot, phi_dot, theta, j_alpha, j_phi,
-                       alpha - HALF_PI - half, alpha - HALF_PI + half, self.u_dot[0],
-                       self.u_dot[1], singular, speed_sat, accel_sat)
+        self.theta = self.g.theta_jacobian_scalar(alpha, phi)[0]
+        return self._command(j_alpha, j_phi, singular, speed_sat, accel_sat)
+
+    def _command(self, j_alpha, j_phi, singular, speed_sat, accel_sat):
+        half = self.theta + self.phi
+        return Command(self.alpha, self.phi, self.alpha_dot, self.phi_dot, self.theta, j_alpha,
+                       j_phi, self.alpha - HALF_PI - half, self.alpha - HALF_PI + half,
+                       self.u_dot[0], self.u_dot[1], singular, speed_sat, accel_sat)
 
     def _limit(self, alpha_dot, phi_dot, j_alpha, j_phi):
         """Clip motor speeds to the acceleration, then the speed limit; recover (α̇, ϕ̇)."""

@@ -4,13 +4,15 @@
 ``/joint_states`` stamped t_k first, then ``/clock`` = t_k; on the command stamped
 t_k it moves the motors exactly to the commanded positions (the exact integral of
 the commanded α̇, ϕ̇ over the tick), so the plant is ideal; then t_{k+1}. Before the
-first command it repeats its state and clock at a low wall rate. Wing angles come
+first command it repeats its state and clock at a low wall rate. Its drives are always
+armed (``/drives/status`` every ``STATUS_EVERY`` ticks, and while idle). Wing angles come
 from the kinematics (``robur_kinematics``), incidence through the gear function.
 """
 import math
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from robur_msgs.msg import DriveStatus, DrivesStatus
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
@@ -19,6 +21,7 @@ from robur_control.messages import MOTORS, stamp, stamp_ns
 from robur_control.tracker import HALF_PI, phi_from_motor_angles
 
 NAMES = list(MOTORS) + ['dihedral', 'shoulder_incidence']
+STATUS_EVERY = 10
 
 
 class StubPlantNode(Node):
@@ -36,6 +39,8 @@ class StubPlantNode(Node):
         self.paused = False  # tests: stop answering commands
         self.state_pub = self.create_publisher(JointState, '/joint_states', 10)
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', 10)
+        self.status_pub = self.create_publisher(DrivesStatus, '/drives/status', 10)
+        self.status = DrivesStatus(drives=[DriveStatus(name=m, armed=True) for m in MOTORS])
         self.create_subscription(JointState, '/motor_commands', self._on_command, 10)
         self.create_timer(0.05, self._idle, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -53,6 +58,9 @@ class StubPlantNode(Node):
         msg.header.stamp = stamp(self.t_ns)
         self.state_pub.publish(msg)
         self.clock_pub.publish(ClockMsg(clock=stamp(self.t_ns)))
+        if self.commands % STATUS_EVERY == 0:
+            self.status.header.stamp = msg.header.stamp
+            self.status_pub.publish(self.status)
 
     def _idle(self):
         if self.commands == 0:

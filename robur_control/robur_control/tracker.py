@@ -1,13 +1,20 @@
 """The controller's core without ROS: which reference is in force, measurement, both laws.
 
 ``Tracker`` holds the state machine of the controller node (DESIGN.md §4 states
-``waiting_for_joint_states`` → ``waiting_for_trajectory`` → ``tracking`` ⇄
+``waiting_for_joint_states`` → ``waiting_for_trajectory`` → ``ready`` → ``tracking`` ⇄
 ``resting``) and runs one tick for both mechanisms. Joint space is (dihedral,
 shoulder incidence); mechanism space is (θ_front, θ_rear), related by the
 conical-gear function of ``robur_kinematics`` (linear, so it maps velocities too).
 
-- Start: the laws begin at the measured (α, ϕ) with zero rates, and the reference
-  is crossfaded from the held measured θ to the trajectory over ``start_blend``.
+- Drives not armed: the laws follow the measured configuration and rates each tick
+  (``MechanismLaw.follow``), so nothing winds up against held motors; the state is
+  ``ready`` once a trajectory is in force (the runner arms then), else
+  ``waiting_for_trajectory``.
+- Armed (arming, or a controller started on moving motors): the laws restart from the
+  measured (α, ϕ, α̇, ϕ̇) and the reference from the measured motion carried on
+  (``coast.Coast``: the held θ when at rest), crossfaded into the trajectory over
+  ``start_blend`` with the crank frequency ramped from the measured one. A moving
+  start with no trajectory for ``timeout`` rests.
 - Stale trajectory (no valid window for ``timeout`` s, or none covering the next
   tick): a quintic from the commanded θ, θ̇ to the rest angles over ``rest_time``,
   the nominal crank rate ramped to zero; then held. A new window blends back in.
@@ -20,18 +27,20 @@ import numpy as np
 
 from robur_kinematics import rear_for_incidence
 from robur_control.blend import Transition
+from robur_control.coast import Coast
 from robur_control.law import MechanismLaw
-from robur_control.waveforms import Constant
 from robur_control.window import NS, Window, stroke_phase
 
-STATES = ('waiting_for_joint_states', 'waiting_for_trajectory', 'tracking', 'resting')
+STATES = ('waiting_for_joint_states', 'waiting_for_trajectory', 'ready', 'tracking', 'resting')
 MEASUREMENTS = ('wing_encoders', 'motor_angles')
 HALF_PI = 0.5 * math.pi
 # Keep ϕd this far inside the reachable amplitude when a rest angle sets it.
 _REST_MARGIN = 0.05
 
-Measurement = namedtuple('Measurement', 'u dihedral shoulder_incidence')
-Measurement.__doc__ = """/joint_states content: u = (u1, u2, u3, u4) rad, wing angles rad."""
+Measurement = namedtuple('Measurement', 'u dihedral shoulder_incidence u_dot',
+                         defaults=((0.0, 0.0, 0.0, 0.0),))
+Measurement.__doc__ = """/joint_states content: u = (u1, u2, u3, u4) rad, wing angles rad,
+u_dot = (u̇1, ..., u̇4) rad/s."""
 
 Tick = namedtuple('Tick', 'commands theta_desired theta_dot_desired theta_measured phi_desired '
                           'mode')
@@ -78,8 +87,12 @@ class Tracker:
         self.phi_desired = (0.0, 0.0)
         self.frequency = (0.0, 0.0)
         self.last_window_time = -math.inf
-        self.blend_from = None      # reference being blended out, and the blend start
-        self.blend_start = 0.0
+        self.armed = False          # the drives were armed at the last tick
+        self.hold = None            # the measured motion carried on (Coast), and its start
+        self.hold_start = 0.0
+        self.blend_from = None      # reference being blended out, the blend start and the
+        self.blend_start = 0.0      # crank frequency in force then
+        self.blend_frequency = (0.0, 0.0)
         self.rest_reference = None
         self.rest_start = 0.0
         self.rest_frequency = (0.0, 0.0)
@@ -136,21 +149,31 @@ class Tracker:
             out.append((theta, phi, alpha))
         return out
 
+    def rates(self, measured, u_dot):
+        """[(α̇m, ϕ̇m)] front, rear from the measured motor speeds (``Geometry.state_velocities``)."""
+        return [tuple(float(x) for x in self.g.state_velocities(alpha, phi, u_dot[2 * i],
+                                                                 u_dot[2 * i + 1]))
+                for i, (_, phi, alpha) in enumerate(measured)]
+
     # -- the tick ----------------------------------------------------------------
 
-    def tick(self, t_ns, measurement):
+    def tick(self, t_ns, measurement, armed=True):
         """One control tick at t_ns for a Measurement; returns a Tick.
 
-        Until a trajectory arrives, the reference is the measured θ held, at rest.
+        armed: the drives follow commands (all of them armed). Until then the laws
+        follow the measurement; from arming on they blend from the measured motion.
         """
         t = t_ns / NS
         measured = self.measure(measurement)
+        rates = self.rates(measured, measurement.u_dot)
         if self.laws is None:
             self.laws = [MechanismLaw(self.g, self.law_config, alpha, phi)
                          for _, phi, alpha in measured]
-            self.hold = Constant([theta for theta, _, _ in measured])
-            self.phi_desired = tuple(phi for _, phi, _ in measured)
             self.state = STATES[1]
+        if not armed:
+            return self._follow(t_ns, measured, rates)
+        if not self.armed:
+            self._start_from(t, measured, rates)
         self._update_state(t, t_ns)
         theta_star, theta_next, theta_dot, frequency, phi_desired, tables = self._reference(t,
                                                                                             t_ns)
@@ -162,6 +185,36 @@ class Tracker:
                          'rest' if self.state == 'resting' else self.law_config.mode)
         return self.last
 
+    def _follow(self, t_ns, measured, rates):
+        """Drives not armed: command the measured motion; ``ready`` once a trajectory is fresh."""
+        self.armed, self.blend_from, self.rest_reference = False, None, None
+        self.state = 'ready' if self._fresh(t_ns / NS, t_ns) else STATES[1]
+        commands = [law.follow(alpha, phi, *rate)
+                    for law, (_, phi, alpha), rate in zip(self.laws, measured, rates)]
+        theta = [m[0] for m in measured]
+        theta_dot = [c.j_alpha * c.alpha_dot + c.j_phi * c.phi_dot for c in commands]
+        self.phi_desired = tuple(m[1] for m in measured)
+        self.last = Tick(commands, theta, theta_dot, theta, self.phi_desired, 'hold')
+        return self.last
+
+    def _start_from(self, t, measured, rates):
+        """Armed now: laws and reference restart from the measured (α, ϕ, α̇, ϕ̇)."""
+        states = [(alpha, phi) + rate for (_, phi, alpha), rate in zip(measured, rates)]
+        dt = self.dt
+        for law, (alpha, phi, alpha_dot, phi_dot) in zip(self.laws, states):
+            # One tick back, so this tick's command is the measured configuration (what
+            # ``follow`` sent, and where the drives are, a tick behind their setpoint, in flight).
+            law.reset(alpha - alpha_dot * dt, phi - phi_dot * dt, alpha_dot, phi_dot)
+        tau = 1.0 / max(self.law_config.k_phi, 1.0)
+        self.hold = Coast(self.g, t, states, tau,
+                          self.laws[0].phi_limit)
+        self.hold_start, self.frequency = t, self.hold.frequency
+        self.phi_desired = tuple(m[1] for m in measured)
+        self.armed, self.state, self.rest_reference, self.blend_from = True, STATES[1], None, None
+
+    def _fresh(self, t, t_ns):
+        return self._covering(t_ns) is not None and t - self.last_window_time <= self.c.timeout
+
     def _covering(self, t_ns):
         next_ns = t_ns + round(self.dt * NS)
         for window in (self.window, self.previous):
@@ -170,21 +223,22 @@ class Tracker:
         return None
 
     def _update_state(self, t, t_ns):
-        window = self._covering(t_ns)
-        fresh = window is not None and t - self.last_window_time <= self.c.timeout
+        fresh = self._fresh(t, t_ns)
         if self.state in (STATES[1], 'resting') and fresh:
-            # Blend out of whatever was in force (the hold, or the rest motion).
+            # Blend out of whatever was in force (the measured motion, or the rest motion).
             self.blend_from = self.rest_reference or self.hold
-            self.blend_start, self.state = t, 'tracking'
+            self.blend_start, self.blend_frequency, self.state = t, self.frequency, 'tracking'
             self.rest_reference = None
         elif self.state == 'tracking' and not fresh:
             self._start_rest(t)
+        elif (self.state == STATES[1] and self.hold.moving
+              and t - self.hold_start > self.c.timeout):
+            self._start_rest(t)  # started on moving motors, and no trajectory came
 
     def _start_rest(self, t):
         last = self.last
-        theta = [c.theta for c in last.commands] if last else list(self.hold.values)
-        theta_dot = ([c.j_alpha * c.alpha_dot + c.j_phi * c.phi_dot for c in last.commands]
-                     if last else [0.0, 0.0])
+        theta = [c.theta for c in last.commands]
+        theta_dot = [c.j_alpha * c.alpha_dot + c.j_phi * c.phi_dot for c in last.commands]
         rest = self.mechanism_space(*self.c.rest_angles)
         self.rest_reference = Transition(t, self.c.rest_time, theta, theta_dot, (0.0, 0.0), rest)
         self.rest_start, self.rest_frequency = t, self.frequency
@@ -199,13 +253,14 @@ class Tracker:
         tables (None outside tracking: no crank phase lock), for the state in force."""
         times = np.array([t, t + self.dt])
         if self.state == STATES[1]:
-            theta = self.hold.values
-            return theta, theta, (0.0, 0.0), (0.0, 0.0), self.phi_desired, None
+            theta, theta_dot, _ = self.hold.evaluate(times)
+            return (theta[:, 0], theta[:, 1], theta_dot[:, 0], self.frequency, self.phi_desired,
+                    None)
         if self.state == 'resting':
             theta, theta_dot, _ = self.rest_reference.evaluate(times)
             fade = 1.0 - _weight((t - self.rest_start) / self.c.rest_time)
-            frequency = tuple(f * fade for f in self.rest_frequency)
-            return (theta[:, 0], theta[:, 1], theta_dot[:, 0], frequency, self.phi_desired,
+            self.frequency = tuple(f * fade for f in self.rest_frequency)
+            return (theta[:, 0], theta[:, 1], theta_dot[:, 0], self.frequency, self.phi_desired,
                     None)
         window = self._covering(t_ns)
         theta, theta_dot = window.at(t)
@@ -218,7 +273,7 @@ class Tracker:
             theta_next = [o + w_next * (x - o) for o, x in zip(old[:, 1], theta_next)]
             theta = [o + w * (x - o) for o, x in zip(old[:, 0], theta)]
             theta_dot = [o + w * (x - o) for o, x in zip(old_dot[:, 0], theta_dot)]  # reported
-            frequency = tuple(w * f for f in frequency)
+            frequency = tuple(o + w * (f - o) for o, f in zip(self.blend_frequency, frequency))
             if w >= 1.0:
                 self.blend_from = None
         self.phi_desired, self.frequency = phi_desired, frequency

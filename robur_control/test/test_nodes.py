@@ -143,7 +143,9 @@ def test_start_from_measured_configuration_and_track(events_executor, ros_contex
         assert np.abs(np.array(first.position) - initial).max() < 1e-9  # no jump
         positions = np.array([m.position for m in commands.messages])
         step = np.abs(np.diff(positions, axis=0)).max()
-        assert step <= controller.p['max_motor_speed'] * 1e-3 + 1e-9
+        # Positions are exact (θ at the end of the tick), the speed limit is on the mid-tick
+        # rate: within 1 %.
+        assert step <= controller.p['max_motor_speed'] * 1e-3 * 1.01
         stamps = np.array([stamp_ns(m.header.stamp) for m in commands.messages])
         assert np.all(np.diff(stamps) >= 0) and np.all(stamps % 1_000_000 == 0)
         assert controller_state(diagnostics)['state'] == 'tracking'
@@ -335,7 +337,7 @@ def test_a_change_is_blended_across_windows(events_executor, ros_context, probe)
     try:
         assert spin_until(events_executor, lambda: len(windows.messages) >= 1, timeout=15.0)
         before = window_from_msg(windows.messages[-1])[0]
-        result = gen.set_parameters([Parameter('frequency', value=5.0),
+        result = gen.set_parameters([Parameter('frequency', value=4.5),
                                      Parameter('dihedral_amplitude_deg', value=25.0)])
         assert all(r.successful for r in result)
         after = window_from_msg(windows.messages[-1])[0] if spin_until(
@@ -351,7 +353,7 @@ def test_a_change_is_blended_across_windows(events_executor, ros_context, probe)
         assert np.abs(after.evaluate(after.start)[0] - before.evaluate(after.start)[0]).max() \
             < 1e-9
         late = window_from_msg(windows.messages[-1])[0]
-        assert gen.waveform.frequency_at(late.start + 0.3) == pytest.approx(5.0)
+        assert gen.waveform.frequency_at(late.start + 0.3) == pytest.approx(4.5)
     finally:
         gen.destroy_node()
 

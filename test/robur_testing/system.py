@@ -2,7 +2,7 @@
 
 Sim time in lockstep (hw_sim ``sim_time: true`` owns /clock, the others
 ``use_sim_time: true``). ``System`` arms the drives once the controller reports
-``tracking`` on /diagnostics, spins until a simulated time (wall timeout), and a
+``ready`` (a trajectory in force, drives not armed) or ``tracking`` on /diagnostics, spins until a simulated time (wall timeout), and a
 probe node logs /joint_states, /wing/trajectory, /wing/state, /motor_commands,
 /drives/status and /diagnostics for analysis (``Log``, numpy arrays).
 """
@@ -250,9 +250,10 @@ class System:
         return self.log.latest_status('controller').get('state')
 
     def start(self, wall_timeout=20.0):
-        """Spin until the controller tracks, then arm hw_sim; returns the arming sim time."""
-        assert self.spin_until(lambda: self.controller_state() == 'tracking', wall_timeout), \
-            f'controller never reported tracking (last: {self.controller_state()})'
+        """Spin until the controller is ready, then arm hw_sim; returns the arming sim time."""
+        assert self.spin_until(lambda: self.controller_state() in ('ready', 'tracking'),
+                               wall_timeout), \
+            f'controller never reported ready (last: {self.controller_state()})'
         self.tracking_at = self.sim_time
         reply = self.call(self.arm_client, SetBool.Request(data=True))
         assert reply.success, reply.message

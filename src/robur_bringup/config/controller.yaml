@@ -12,7 +12,10 @@ controller:
     geometry.L: 0.050           # m
     incidence_gear_mode: direct           # incidence gears: direct | differential
     incidence_gear_ratio: 1.0
-    max_motor_speed: 80.0       # rad/s at the joint
+    # Drive speed limit at the joint: the speed at which the back-EMF still leaves R·i for the
+    # rated current (30 W / 14.8 V = 2.03 A): (V_bus − R·i)/(Ke·N) = (14.8 − 1.0·2.03) /
+    # (0.0119·25) = 42.9 rad/s (no-load 49.7 rad/s; robur_hw_sim.drive defaults).
+    max_motor_speed: 42.9       # rad/s at the joint
     max_motor_accel: 5000.0     # rad/s² at the joint
     max_phi_deg: 74.0
     k_theta: 20.0               # 1/s, K1 of eq (11), on the measured θ

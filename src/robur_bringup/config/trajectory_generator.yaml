@@ -13,7 +13,9 @@ trajectory_generator:
     geometry.L: 0.050
     incidence_gear_mode: direct
     incidence_gear_ratio: 1.0
-    max_motor_speed: 80.0       # rad/s: requests needing more are refused
+    # Drive speed limit at the joint, as controller.yaml: (V_bus − R·i_rated)/(Ke·N) =
+    # (14.8 − 1.0·2.03)/(0.0119·25) = 42.9 rad/s. Requests needing more are refused.
+    max_motor_speed: 42.9       # rad/s
     max_phi_deg: 74.0
     waveform: quasi_sinusoid    # quasi_sinusoid (the mechanism's own stroke, eq 8) | sinusoid
                                 # | fourier | spline | manoeuvre

@@ -3,8 +3,9 @@
 Parameters come from the default files ``share/robur_bringup/config/<node>.yaml`` (ament
 index) overlaid by user files in the standard params-file format (``node: ros__parameters:``,
 ``/**`` for all nodes). The runner arms hw_sim (``/hw_sim/arm``) once the controller reports
-``tracking`` on /diagnostics, and stops after ``duration`` seconds of the nodes' clock (sim
-time under ``sim_time``), on SIGINT/SIGTERM or at a wall-clock timeout.
+``ready`` (trajectory in force, drives not armed) or ``tracking`` on /diagnostics, and stops
+after ``duration`` seconds of the nodes' clock (sim time under ``sim_time``), on
+SIGINT/SIGTERM or at a wall-clock timeout.
 """
 import glob
 import importlib
@@ -183,7 +184,8 @@ class System:
                 for kv in status.values:
                     if kv.key == 'state':
                         self.controller_state = kv.value
-        if (not self.armed and self._arm_future is None and self.controller_state == 'tracking'
+        if (not self.armed and self._arm_future is None
+                and self.controller_state in ('ready', 'tracking')
                 and self._arm_client.service_is_ready()):
             from std_srvs.srv import SetBool
             self._arm_future = self._arm_client.call_async(SetBool.Request(data=True))
