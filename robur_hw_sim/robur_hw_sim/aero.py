@@ -127,26 +127,40 @@ class WingAero:
         Moments act about the dihedral hinge (positive raises the wing, θ positive up)
         and the incidence axis (positive pitches nose up).
         """
+        # ``coefficients`` inlined (same arithmetic, same order): this runs once per strip at
+        # the aerodynamic rate of the physics loop.
         p = self.params
         speed = p.flight_speed
         beta = p.mean_pitch + incidence
         half_rho = self._half_rho
+        k_induced = self._k_induced
+        stall, width, slope, cd0 = p.stall_angle, p.stall_width, p.lift_slope, p.cd0
+        pitch_axis = p.pitch_axis
+        damp = (math.pi / 16.0) * p.air_density * speed * incidence_dot
+        sqrt, atan2, exp, sin, cos = math.sqrt, math.atan2, math.exp, math.sin, math.cos
         flap = pitch = normal = thrust = 0.0
         for r, c_dr, rc_dr, c2_dr, c3_dr in self._strips:
             w = r * theta_dot
             v2 = speed * speed + w * w
             if v2 < 1e-12:
                 continue
-            v = math.sqrt(v2)
-            cl, cd, sigma = self.coefficients(beta - math.atan2(w, speed))
+            v = sqrt(v2)
+            aoa = beta - atan2(w, speed)
+            x = (abs(aoa) - stall) / width
+            sigma = 1.0 / (1.0 + exp(-x)) if x > -30.0 else 0.0
+            attached = slope * aoa
+            sn, cs = sin(aoa), cos(aoa)
+            cl = (1.0 - sigma) * attached + sigma * 2.0 * sn * cs
+            cd = ((1.0 - sigma) * (cd0 + k_induced * attached * attached)
+                  + sigma * (cd0 + 2.0 * sn * sn))
             q = half_rho * v
             fz = q * (cl * speed - cd * w)
             fx = -q * (cl * w + cd * speed)
             flap += fz * rc_dr
             normal += fz * c_dr
             thrust += fx * c_dr
-            arm = 0.25 + 0.25 * sigma - p.pitch_axis
-            pitch -= arm * fz * c2_dr + (math.pi / 16.0) * p.air_density * speed * incidence_dot * c3_dr
+            arm = 0.25 + 0.25 * sigma - pitch_axis
+            pitch -= arm * fz * c2_dr + damp * c3_dr
         return flap, pitch, normal * math.cos(theta), thrust
 
 

@@ -24,6 +24,7 @@ gear, assumed, not from a datasheet") unless stated otherwise per field.
 """
 import math
 from dataclasses import dataclass, fields
+from math import floor
 
 TWO_PI = 2.0 * math.pi
 
@@ -183,7 +184,7 @@ class Drive:
             enc = self.read_encoder(u)
             enc = self.enc if enc is None else enc
         else:
-            enc = math.floor(u * self.inv_res + 0.5) * self.res
+            enc = floor(u * self.inv_res + 0.5) * self.res
         w_est = self.w_est + self.k_filter * ((enc - self.enc) * self.inv_h - self.w_est)
         self.enc, self.w_est = enc, w_est
         mode = self.mode

@@ -34,6 +34,7 @@ H the Hessian of θ. Generalised forces of the motor torques: Q = (∂u/∂q)ᵀ
 """
 import math
 from dataclasses import dataclass
+from math import asin, cos, sin, sqrt
 
 from robur_kinematics.gears import incidence_from_rear
 
@@ -48,19 +49,19 @@ def theta_derivatives(a, b, L, alpha, phi):
     both.
     """
     b2 = 2.0 * b
-    s, c = math.sin(alpha), math.cos(alpha)
-    sp, cp = math.sin(phi), math.cos(phi)
+    s, c = sin(alpha), cos(alpha)
+    sp, cp = sin(phi), cos(phi)
     u, v, r, t = b2 * c * sp, b2 * s * sp, b2 * c * cp, b2 * s * cp
-    root = math.sqrt(L * L - u * u)
+    root = sqrt(L * L - u * u)
     cube = L * L / (root * root * root)
     l_a = u * (1.0 + v / root)
     l_p = t - u * r / root
     uu = u * u / root - v
     w = (L - (root + v)) * (0.5 / a)
-    cos_t = math.sqrt(1.0 - w * w)
+    cos_t = sqrt(1.0 - w * w)
     first = -0.5 / (a * cos_t)
     second = w / (4.0 * a * a * cos_t * cos_t * cos_t)
-    return (math.asin(w), first * l_a, first * l_p,
+    return (asin(w), first * l_a, first * l_p,
             first * (uu - v * v * cube) + second * l_a * l_a,
             first * (r + u * t / root + v * r * cube) + second * l_a * l_p,
             first * (uu - r * r * cube) + second * l_p * l_p)

@@ -19,6 +19,7 @@ the first command it does not advance and re-publishes state and clock at
 import math
 import signal
 import sys
+import time
 from dataclasses import fields, replace
 
 import rclpy
@@ -30,7 +31,6 @@ from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.time import Time
 from robur_kinematics import Geometry
 from robur_kinematics.gears import MODES
 from robur_msgs.msg import DriveStatus, DrivesStatus
@@ -210,7 +210,8 @@ class HwSimNode(Node):
         self.create_service(InjectFault, '~/inject_fault', self._on_inject)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
-        self.last_advance = self.wall.now()
+        self.last_advance = time.monotonic_ns()     # the steady clock, without rclpy objects
+        self._init_messages()
         if self.sim_time:
             self.create_timer(1.0 / values['idle_rate'], self._on_idle, clock=self.wall)
             self.create_timer(min(0.05, self.lockstep_timeout / 4), self._on_watch,
@@ -321,7 +322,7 @@ class HwSimNode(Node):
         self.supervisor.check(self.plant.t)
         self.plant.advance(self.substeps)
         self.tick += 1
-        self.last_advance = self.wall.now()
+        self.last_advance = time.monotonic_ns()
         self._publish_state()
 
     def _on_idle(self):
@@ -329,8 +330,7 @@ class HwSimNode(Node):
             self._publish_state()
 
     def _on_watch(self):
-        if self.started and (self.wall.now() - self.last_advance).nanoseconds \
-                > self.lockstep_timeout * NS:
+        if self.started and time.monotonic_ns() - self.last_advance > self.lockstep_timeout * NS:
             self.counters['lockstep_timeouts'] += 1
             self.get_logger().warning('lockstep timeout: no command for the tick, advancing',
                                       throttle_duration_sec=1.0)
@@ -346,13 +346,23 @@ class HwSimNode(Node):
         if due > 0:
             self._publish_state()
 
-    def _stamp(self):
-        if self.sim_time:
-            ns = self.tick * self.period_ns
-            return Time(nanoseconds=ns).to_msg()
-        return self.get_clock().now().to_msg()
-
     # -- output ----------------------------------------------------------------------
+
+    def _init_messages(self):
+        """The per-tick messages, built once: publishing serialises them on the spot, so each
+        tick only refills their fields (one shared stamp)."""
+        self.joints_msg = JointState(name=list(JOINTS))
+        self.stamp = self.joints_msg.header.stamp
+        self.clock_msg = ClockMsg(clock=self.stamp)
+        self.status_msg = DrivesStatus(drives=[DriveStatus(name=m) for m in MOTORS])
+        self.status_msg.header.stamp = self.stamp
+        self.fault_codes = {f: getattr(DriveStatus, f'FAULT_{f.name}') for f in Fault}
+
+    def _set_stamp(self):
+        """t_k in lockstep, the node clock otherwise, into the shared stamp."""
+        ns = self.tick * self.period_ns if self.sim_time else self.get_clock().now().nanoseconds
+        self.stamp.sec, self.stamp.nanosec = divmod(ns, NS)
+        return self.stamp
 
     def _encoder_positions(self):
         """What the encoders report now (quantised, with injected noise/dropout)."""
@@ -369,11 +379,9 @@ class HwSimNode(Node):
         return out
 
     def _publish_state(self):
-        stamp = self._stamp()
+        stamp = self._set_stamp()
         plant = self.plant
-        msg = JointState()
-        msg.header.stamp = stamp
-        msg.name = list(JOINTS)
+        msg = self.joints_msg
         msg.position = self._encoder_positions() + [plant.dihedral, plant.incidence]
         msg.velocity = [d.w_est for d in plant.drives] + [plant.dihedral_rate,
                                                           plant.incidence_rate]
@@ -381,25 +389,24 @@ class HwSimNode(Node):
                                                                   plant.aero_out[1]]
         self.pub_joints.publish(msg)
         if self.pub_clock is not None:
-            self.pub_clock.publish(ClockMsg(clock=stamp))
+            self.pub_clock.publish(self.clock_msg)
         if self.tick % self.status_every == 0:
-            self._publish_status(stamp)
+            self._publish_status()
         if self.tick % self.diag_every == 0:
             self._publish_diagnostics(stamp)
 
-    def _publish_status(self, stamp):
+    def _publish_status(self):
         plant, sup = self.plant, self.supervisor
-        msg = DrivesStatus()
-        msg.header.stamp = stamp
-        msg.supply_voltage = sup.supply
-        for k, d in enumerate(plant.drives):
+        msg = self.status_msg
+        msg.supply_voltage = float(sup.supply)
+        for k, (d, out) in enumerate(zip(plant.drives, msg.drives)):
             torque = d.tau_em - d.loss
-            msg.drives.append(DriveStatus(
-                name=MOTORS[k], armed=sup.armed and d.mode == ACTIVE, position=d.enc,
-                velocity=d.w_est, torque=torque, current=d.i, voltage=d.voltage,
-                electrical_power=d.voltage * d.i, mechanical_power=torque * plant.u_dot[k],
-                temperature=plant.temperature[k], current_limited=d.limited,
-                fault=getattr(DriveStatus, f'FAULT_{Fault(sup.faults[k]).name}')))
+            out.armed = sup.armed and d.mode == ACTIVE
+            out.position, out.velocity, out.torque = d.enc, d.w_est, torque
+            out.current, out.voltage, out.electrical_power = d.i, d.voltage, d.voltage * d.i
+            out.mechanical_power = torque * plant.u_dot[k]
+            out.temperature, out.current_limited = plant.temperature[k], d.limited
+            out.fault = self.fault_codes[Fault(sup.faults[k])]
         self.pub_status.publish(msg)
 
     def _publish_diagnostics(self, stamp):

@@ -111,6 +111,9 @@ class Plant:
         # The inlined per-mechanism path needs W_fr = 0; False forces the reference path
         # (which has no compliant belt: that needs the direct gear, hence W_fr = 0).
         self.fast = self.w[1] == 0.0
+        # The fast path's constants per mechanism, in the order it unpacks them.
+        self._mconst = [(self.h, 0.5 * self.h, *self._c, self.w[2 * m], self._c[0] * self._c[2])
+                        for m in (0, 1)]
         self.aero_every = params.aero_every
         self.q_theta = [0.0, 0.0]          # held aerodynamic torques on θ_f, θ_r (N·m)
         # Compliant belt: the wings' dihedral θ_w, its rate, the held aero flap moment.
@@ -332,17 +335,13 @@ class Plant:
         With ``q_end`` (compliant belt) the second half kick takes the θ torque
         q_end − k (θ' − wing_theta) at the end position θ'; returns k (θ' − wing_theta).
         """
-        h = self.h
-        half = 0.5 * h
-        two_jr, n2, nm1, n = self._c
-        wmm = self.w[2 * m]
+        h, half, two_jr, n2, nm1, n, wmm, rot = self._mconst[m]
         _, ja, jp, haa, hap, hpp = self.kin[m]
         i11, i12, i22 = self.conf[m][:3]
         i, j = 2 * m, 2 * m + 1
         p0, p1, v0, v1 = self.p[i], self.p[j], self.v[i], self.v[j]
         f0 = tau1 * (1.0 - ja) + tau2 * (1.0 + ja) + q_theta * ja
         f1 = (tau2 - tau1) * (1.0 + jp) + q_theta * jp
-        rot = two_jr * nm1
         for _ in range(2):
             td = ja * v0 + jp * v1
             big = rot * (nm1 * td + n * v1) + wmm * td
@@ -360,7 +359,8 @@ class Plant:
         q = self.q
         alpha = q[i] + half * (v0 + (a22 * ph0 - a12 * ph1) * inv)
         phi = q[j] + half * (v1 + (a11 * ph1 - a12 * ph0) * inv)
-        kin = theta_derivatives(*self._abl, alpha, phi)
+        a, b, L = self._abl
+        kin = theta_derivatives(a, b, L, alpha, phi)
         theta, ja, jp, haa, hap, hpp = kin
         e1, e2 = nm1 * ja, nm1 * jp + n
         a11 = two_jr * (n2 + e1 * e1) + wmm * ja * ja
@@ -449,8 +449,9 @@ class Plant:
 
     def advance(self, n):
         """n physics steps, then the thermal update over their span."""
+        step = self.step
         for _ in range(n):
-            self.step()
+            step()
         self.update_thermal(n * self.h)
 
     def update_thermal(self, dt):
