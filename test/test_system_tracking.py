@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from rclpy.parameter import Parameter
 
 from robur_kinematics import table1
 from robur_testing.system import Log, System, figures, peak_deg, regime_parameters, rms_deg
@@ -18,13 +19,13 @@ RATED_POWER = 30.0       # W per motor (the paper), beat-mean electrical power
 HEADER = (f'{"regime":10} {"f Hz":>4} | {"DI rms°":>7} {"peak°":>6} | {"SINC rms°":>9} '
           f'{"peak°":>6} | {"|u̇| rad/s":>9} {"|i| A":>6} {"P pk W":>7} {"P mean W":>8} | faults')
 
-# Known failures (issue 7 report). 16-20 m/s at 5 Hz needs > 30 W per motor even with the
-# ideal crank feed-forward (robur_hw_sim.sizing: 49 W); at 4 Hz the closed loop draws ~33 W
-# (ideal crank: 25 W), its commanded motor speeds above the ideal crank's 2πf(1 + |Jα|) and
-# the drives at their current limit and 14.8 V back-EMF speed (~49 rad/s at the joint).
-# Not strict: the controller is still being tuned and may bring 4 Hz within the rating.
-KNOWN = {('16-20 m/s', 4.0): 'closed loop above the 30 W rating, drives at their limits',
-         ('16-20 m/s', 5.0): 'needs > 30 W per motor even with the ideal crank (sizing)'}
+# What the default drives cannot fly within their ratings (robur_hw_sim.drive defaults: 14.8 V
+# bus, Ke = 11.9 mN·m/A, gear 25, 8 A): 16-20 m/s at 5 Hz needs 2πf(1 + max|Jα|) = 45.6 rad/s
+# at the joint, beyond the 42.9 rad/s the drives deliver at rated current (the generator
+# refuses it); at 4 Hz it is tracked, but motor 1 draws more than the 30 W rating.
+BEYOND_DRIVES = {('16-20 m/s', 5.0)}
+OVER_RATING = {('16-20 m/s', 4.0)}
+TABLE = 'closed-loop tracking, Table 1 presets (after the start blend and one beat)'
 
 
 def row(name, frequency, f):
@@ -65,20 +66,77 @@ def check_ratings(f):
     assert f['faults'] == [], f
 
 
-CASES = [pytest.param(r, f, id=f'{r.name.replace(" ", "")}-{f:g}Hz',
-                      marks=[pytest.mark.xfail(strict=False, reason=KNOWN[(r.name, f)])]
-                      if (r.name, f) in KNOWN else [])
-         for r in table1.REGIMES for f in table1.FREQUENCY_RANGE[:1] + (4.0, 5.0)]
+def case(regime, frequency):
+    return pytest.param(regime, frequency, id=f'{regime.name.replace(" ", "")}-{frequency:g}Hz')
+
+
+ALL = [(r, f) for r in table1.REGIMES for f in table1.FREQUENCY_RANGE[:1] + (4.0, 5.0)]
+CASES = [case(r, f) for r, f in ALL if (r.name, f) not in BEYOND_DRIVES | OVER_RATING]
+
+
+def fly_preset(ros_context, report_row, regime, frequency):
+    generator, hw_sim = regime_parameters(regime, frequency)
+    log, start, _, _ = fly(ros_context, generator, hw_sim)
+    f = figures(log, start)
+    report_row(TABLE, HEADER, row(regime.name, frequency, f))
+    assert f['samples'] >= 0.9 * (RUN - (start - log.measured()[0][0])) * 1000
+    assert f['di_rms'] < BOUND_DEG and f['sinc_rms'] < BOUND_DEG, f
+    return f
 
 
 @pytest.mark.parametrize('regime, frequency', CASES)
 def test_tracks_every_table1_regime(ros_context, report_row, regime, frequency):
+    check_ratings(fly_preset(ros_context, report_row, regime, frequency))
+
+
+@pytest.mark.parametrize('regime, frequency', [case(r, f) for r, f in ALL
+                                               if (r.name, f) in OVER_RATING])
+def test_over_the_power_rating_is_tracked_and_reported(ros_context, report_row, regime,
+                                                       frequency):
+    """16-20 m/s at 4 Hz: tracked within the bound, drives within their limits, but motor 1
+    draws more than the 30 W rating, and /drives/status says so (beat-mean electrical power).
+
+    Why it does not fit: the drives run at their back-EMF speed (~49 rad/s at the joint
+    measured against 49.7 no-load) and at the 8 A current limit around mid-stroke, where the
+    R·i² loss (1 Ω) dominates the electrical power; the ideal crank (sizing: 25 W) assumes
+    drives that follow exactly. The front pair is loaded unequally (~33 W and ~20 W beat-mean
+    on motors 1 and 2). The controller's choices do not change it:
+    phi_weight 1-30, k_phi 5-50, k_alpha 0-30, k_theta 10-40, k_model 100-200 all give
+    32-33 W on motor 1 where they track (those that lose the crank phase draw 52 W).
+    """
+    f = fly_preset(ros_context, report_row, regime, frequency)
+    from robur_hw_sim.drive import DriveParams
+    drive = DriveParams()
+    assert f['speed'] <= drive.max_speed and f['current'] <= drive.current_limit * 1.01, f
+    assert f['faults'] == [], f
+    assert f['power_mean'] > RATED_POWER, f  # reported over the rating: move it to CASES
+
+
+@pytest.mark.parametrize('regime, frequency', [case(r, f) for r, f in ALL
+                                               if (r.name, f) in BEYOND_DRIVES])
+def test_beyond_the_drives_is_refused_with_the_reason(ros_context, report_row, regime,
+                                                     frequency):
+    """Beyond the drives' speed: the generator refuses it at start-up and in flight, naming
+    the motor speed limit; the flight in force goes on."""
+    from robur_control.generator_node import TrajectoryGeneratorNode
+    from robur_control.params import StartupError
     generator, hw_sim = regime_parameters(regime, frequency)
-    log, start, _, _ = fly(ros_context, generator, hw_sim)
-    f = figures(log, start)
-    report_row('closed-loop tracking, Table 1 presets (after the start blend and one beat)',
-               HEADER, row(regime.name, frequency, f))
-    assert f['samples'] >= 0.9 * (RUN - (start - log.measured()[0][0])) * 1000
+    with pytest.raises(StartupError, match='max_motor_speed = 42.9 rad/s') as refused:
+        TrajectoryGeneratorNode(context=ros_context,
+                                parameter_overrides=[Parameter(k, value=v)
+                                                     for k, v in generator.items()])
+    safe = dict(generator, frequency=table1.FREQUENCY_RANGE[0])
+    with System(ros_context, generator=safe, hw_sim=hw_sim) as s:
+        armed = s.start()
+        assert s.run_until(armed + 0.5)
+        result = s.nodes['trajectory_generator'].set_parameters(
+            [Parameter('frequency', value=frequency)])[0]
+        assert not result.successful and 'max_motor_speed' in result.reason, result.reason
+        assert s.run_until(s.sim_time + 1.0)
+        assert s.alive() == []
+        f = figures(s.log, armed + 0.5)
+    report_row(TABLE, HEADER, f'{regime.name:10} {frequency:4g} | refused: '
+               + str(refused.value).split(': ', 1)[1])
     assert f['di_rms'] < BOUND_DEG and f['sinc_rms'] < BOUND_DEG, f
     check_ratings(f)
 

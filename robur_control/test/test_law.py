@@ -146,3 +146,30 @@ def test_motor_positions_follow_the_kinematics():
 def test_invalid_config_names_the_field(field, value):
     with pytest.raises(ValueError, match=field if field != 'k_theta' or value < 0 else 'k_theta'):
         LawConfig(**{field: value}).check()
+
+
+def test_follow_commands_the_measured_motion_and_the_next_step_starts_from_it():
+    g = DEFAULT_GEOMETRY
+    law = MechanismLaw(g, LawConfig(), 0.0, 0.0)
+    alpha, phi, alpha_dot, phi_dot = 2.0, 0.6, 25.0, 1.5
+    c = law.follow(alpha, phi, alpha_dot, phi_dot)
+    assert (c.u1, c.u2) == pytest.approx(g.motor_angles(alpha, phi), abs=1e-12)
+    assert g.state_velocities(alpha, phi, c.u1_dot, c.u2_dot) == pytest.approx(
+        (alpha_dot, phi_dot), abs=1e-9)
+    assert not (c.speed_saturated or c.accel_saturated)
+    # Tracking on from there: the motor speeds change within the acceleration limit.
+    theta = float(g.theta(alpha, phi))
+    step = law.step(theta, theta, phi, alpha_dot / (2.0 * math.pi), theta, phi)
+    limit = law.c.max_motor_accel * law.c.period
+    assert abs(step.u1_dot - c.u1_dot) <= limit + 1e-9
+    assert abs(step.u2_dot - c.u2_dot) <= limit + 1e-9
+
+
+def test_a_start_beyond_the_phi_limit_moves_back_inward_without_a_jump():
+    g = DEFAULT_GEOMETRY
+    law = MechanismLaw(g, LawConfig(), 0.5 * math.pi, -1.55)  # beyond max_phi = 1.3 rad
+    theta = float(g.theta(0.5 * math.pi, -1.55))
+    commands = [law.step(theta, theta, 1.0, 0.0, theta, law.phi) for _ in range(200)]
+    phi = np.array([-1.55] + [c.phi for c in commands])
+    assert np.abs(np.diff(phi)).max() <= law.c.max_motor_speed * law.c.period
+    assert np.all(np.diff(phi) >= -1e-12)  # never further out (K2 pulls toward −ϕd)
