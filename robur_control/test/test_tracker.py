@@ -6,7 +6,7 @@ import pytest
 
 from robur_kinematics import DEFAULT_GEOMETRY as G
 from robur_kinematics import incidence_from_rear
-from robur_control.law import LawConfig
+from robur_control.law import LawConfig, MechanismLaw
 from robur_control.tracker import Measurement, Tracker, TrackerConfig
 from robur_control.waveforms import Periodic, PhaseClock, SinusoidShape
 from robur_control.window import sample
@@ -106,3 +106,51 @@ def test_stale_trajectory_rests_smoothly_and_holds():
     assert back[-1][0] == 'tracking'
     theta = np.array([[c.theta for c in r.commands] for _, r in back])
     assert np.abs(np.diff(theta, axis=0)).max() < 0.02
+
+
+def test_disarmed_follows_the_held_motors_and_arms_without_a_jump():
+    tracker = Tracker(G, LawConfig(), TrackerConfig(start_blend=0.1))
+    held = [(math.pi, 0.6), (math.pi, 0.2)]
+    m = measurement(tracker.c, held)
+    tracker.accept_window(sample(WAVE, 0, 5 * MS, 301), 0.0)
+    for k in range(200):  # the drives hold the motors; the trajectory moves on
+        result = tracker.tick(k * MS, m, armed=False)
+        assert tracker.state == 'ready' and result.mode == 'hold'
+        u = [x for c in result.commands for x in (c.u1, c.u2)]
+        assert u == pytest.approx(m.u, abs=1e-12)  # no setpoint drift
+        assert all(c.u1_dot == c.u2_dot == 0.0 for c in result.commands)
+    out, _ = run(tracker, held, 100, start=200)
+    assert out[0][0] == 'tracking'
+    u = np.array([m.u] + [[x for c in r.commands for x in (c.u1, c.u2)] for _, r in out])
+    u_dot = np.array([[0.0] * 4] + [[x for c in r.commands for x in (c.u1_dot, c.u2_dot)]
+                                    for _, r in out])
+    config = LawConfig()
+    assert np.abs(np.diff(u, axis=0)).max() <= 1.01 * config.max_motor_speed * 1e-3
+    assert np.abs(np.diff(u_dot, axis=0)).max() <= 1.0001 * config.max_motor_accel * 1e-3
+
+
+def test_a_tracker_started_on_moving_motors_keeps_their_speeds_then_rests():
+    config = TrackerConfig(timeout=0.1, rest_time=0.3)
+    tracker = Tracker(G, LawConfig(), config)
+    state = [(2.0, 0.6), (1.0, 0.2)]
+    rates = [(25.0, 0.5), (25.0, -0.2)]
+    u_dot = [float(x) for (a, p), (ad, pd) in zip(state, rates)
+             for x in _motor_speeds(a, p, ad, pd)]
+    result = tracker.tick(0, measurement(config, state)._replace(u_dot=u_dot))
+    assert tracker.state == 'waiting_for_trajectory'
+    first = [x for c in result.commands for x in (c.u1_dot, c.u2_dot)]
+    limit = LawConfig().max_motor_accel * 1e-3
+    assert np.abs(np.array(first) - u_dot).max() <= limit
+    theta_dot = [float(j_a * ad + j_p * pd) for (a, p), (ad, pd) in zip(state, rates)
+                 for j_a, j_p in [G.jacobian(a, p)]]
+    assert result.theta_dot_desired == pytest.approx(theta_dot, rel=1e-9)
+    # No trajectory comes: the moving start rests after the timeout.
+    out, _ = run(tracker, [(c.alpha, c.phi) for c in result.commands], 150, start=1)
+    assert [s for s, _ in out].index('resting') in range(99, 103)
+
+
+
+def _motor_speeds(alpha, phi, alpha_dot, phi_dot):
+    law = MechanismLaw(G, LawConfig(), alpha, phi)
+    law.reset(alpha, phi, alpha_dot, phi_dot)
+    return law.u_dot
