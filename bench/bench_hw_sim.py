@@ -12,9 +12,12 @@ same run (a shared 2-core machine makes absolute numbers soft):
   ticks per wall second and real-time factor, beside a bare rclpy JointState
   ping-pong between two nodes on the same kind of executor;
 - the closed loop with robur_control's generator and controller, when importable
-  (target RTF ≥ 5×).
+  (target RTF ≥ 5×), then where its wall time per tick goes, component by component
+  (each node's callbacks and publishes, the plant, the rest: executor, DDS delivery,
+  deserialisation), from a second, instrumented run.
 """
 import cProfile
+import collections
 import io
 import math
 import pstats
@@ -202,6 +205,76 @@ def closed_loop_rtf():
     return ticks * 1e-3 / wall if ticks else None, note
 
 
+def _timed(acc, stack, label, fn):
+    """fn wrapped to add its wall time, less that of timed calls inside it, to acc[label]."""
+    def timed(*args):
+        start = time.perf_counter_ns()
+        stack.append(0)
+        try:
+            return fn(*args)
+        finally:
+            spent = time.perf_counter_ns() - start
+            acc[label] += spent - stack.pop()
+            if stack:
+                stack[-1] += spent
+    return timed
+
+
+def closed_loop_breakdown():
+    """Wall µs per tick of the closed loop by component: each node's callbacks, each topic's
+    publish (serialise + DDS write), the plant; the rest is the executor, DDS delivery and
+    deserialisation. Callbacks are wrapped generically (by node and topic), not by name."""
+    try:
+        from robur_control.controller_node import ControllerNode
+        from robur_control.generator_node import TrajectoryGeneratorNode
+        from rclpy.parameter import Parameter
+    except ImportError:
+        return []
+    acc, stack = collections.Counter(), []
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = EventsExecutor(context=context)
+    sim_param = [Parameter('use_sim_time', value=True)]
+    try:
+        nodes = [HwSimNode(context=context),
+                 TrajectoryGeneratorNode(context=context, parameter_overrides=sim_param),
+                 ControllerNode(context=context, parameter_overrides=sim_param)]
+    except Exception:
+        context.try_shutdown()
+        return []
+    sim = nodes[0]
+    for node in nodes:
+        name = node.get_name()
+        for sub in node.subscriptions:
+            what = 'clock (TimeSource)' if sub.topic == '/clock' else sub.topic
+            sub.callback = _timed(acc, stack, f'{name}: callback {what}', sub.callback)
+        for timer in node.timers:
+            timer.callback = _timed(acc, stack, f'{name}: timers', timer.callback)
+        for pub in node.publishers:
+            pub.publish = _timed(acc, stack, f'{name}: publish {pub.topic_name}', pub.publish)
+    sim.plant.advance = _timed(acc, stack, 'hw_sim: plant.advance (physics)', sim.plant.advance)
+    for node in nodes:
+        executor.add_node(node)
+    spin_until(executor, lambda: sim.tick >= 200, 10.0)
+    sim.supervisor.arm(True, sim.plant.t)
+    spin_until(executor, lambda: sim.tick >= 400, 10.0)
+    acc.clear()
+    t0, k0 = time.perf_counter_ns(), sim.tick
+    spin_until(executor, lambda: False, LOCKSTEP_WALL)
+    wall, ticks = time.perf_counter_ns() - t0, sim.tick - k0
+    executor.shutdown(timeout_sec=1.0)
+    for node in nodes:
+        node.destroy_node()
+    context.try_shutdown()
+    if not ticks:
+        return []
+    rows = [(label, spent / ticks / 1e3) for label, spent in acc.most_common()]
+    rows.append(('executor, DDS delivery, deserialisation, spin loop (the rest)',
+                 (wall - sum(acc.values())) / ticks / 1e3))
+    rows.append(('total wall per tick', wall / ticks / 1e3))
+    return rows
+
+
 def main():
     print(f'bench_hw_sim on {machine()}')
     plant = max(plant_run(PLANT_SECONDS) for _ in range(2))
@@ -226,6 +299,9 @@ def main():
     print('\nwhere the plant time goes (cProfile, share of total time, 0.3 s sim):')
     for name, share in profile_table():
         print(f'  {share:>5}  {name}')
+    print('\nwhere a closed-loop tick goes (wall µs per 1 ms tick, instrumented run):')
+    for name, us in closed_loop_breakdown():
+        print(f'  {us:7.1f}  {name}')
 
 
 if __name__ == '__main__':

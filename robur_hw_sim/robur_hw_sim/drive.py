@@ -125,7 +125,7 @@ class Drive:
     ``e_elec`` (∫V i dt drawn from the bus) and ``e_copper`` (∫R i² dt).
     """
 
-    __slots__ = ('p', 'h', 'inv_h', 'c', 'res', 'inv_res', 'k_filter', 'nkt', 'nkt_inv', 'ke_n',
+    __slots__ = ('p', 'h', 'inv_h', 'c', 'k', 'res', 'inv_res', 'k_filter', 'nkt', 'nkt_inv', 'ke_n',
                  'loss_n', 'visc_n2', 'sign_width', 'one_minus_eta', 'bus', 'kp', 'kv', 'ki_h',
                  'limit', 'hold', 'r', 'max_speed', 'decay', 'area', 'area2', 'deadbeat', 'inv_r', 'h_over_l',
                  'mode', 'u_cmd', 'w_cmd', 't_cmd', 'tau_cmd', 'u_hold',
@@ -151,6 +151,11 @@ class Drive:
         self.limit, self.hold, self.r = p.current_limit, p.hold_current, p.resistance
         self.max_speed = p.max_speed
         self.bus = p.supply_voltage
+        # The step's constants in one tuple: one unpack costs less than ~20 slot reads.
+        self.k = (self.inv_res, self.res, self.k_filter, self.inv_h, self.sign_width, self.kp,
+                  self.max_speed, self.kv, self.nkt_inv, self.ki_h, self.ke_n, self.deadbeat,
+                  self.decay, h, self.inv_r, self.h_over_l, self.area, self.area2, self.r,
+                  self.nkt, self.one_minus_eta, self.loss_n, self.visc_n2)
         self.mode = HOLD
         self.u_cmd, self.w_cmd, self.t_cmd, self.tau_cmd = u0, 0.0, 0.0, 0.0
         self.u_hold = u0
@@ -180,19 +185,23 @@ class Drive:
         step), ``loss`` (gear and bearing friction magnitude-signed against u̇) and the
         energy accumulators.
         """
+        (inv_res, res, k_filter, inv_h, sign_width, kp, max_speed, kv, nkt_inv, ki_h, ke_n,
+         deadbeat, decay, h, inv_r, h_over_l, c_area, c_area2, r, nkt, one_minus_eta, loss_n,
+         visc_n2) = self.k
         if self.noise or self.dropout:
             enc = self.read_encoder(u)
             enc = self.enc if enc is None else enc
         else:
-            enc = floor(u * self.inv_res + 0.5) * self.res
-        w_est = self.w_est + self.k_filter * ((enc - self.enc) * self.inv_h - self.w_est)
+            enc = floor(u * inv_res + 0.5) * res
+        w_est = self.w_est
+        w_est = w_est + k_filter * ((enc - self.enc) * inv_h - w_est)
         self.enc, self.w_est = enc, w_est
         mode = self.mode
-        sign = u_dot / (abs(u_dot) + self.sign_width)      # smooth sign of the motion
+        sign = u_dot / (abs(u_dot) + sign_width)      # smooth sign of the motion
         if mode == OFF:
             self.i = self.voltage = self.tau_em = 0.0
             self.limited = False
-            loss = self.loss_n * sign + self.visc_n2 * u_dot
+            loss = loss_n * sign + visc_n2 * u_dot
             self.loss = loss
             return -loss
         if mode == ACTIVE:
@@ -201,45 +210,43 @@ class Drive:
             limit, tau_ff = self.limit, self.tau_cmd
         else:
             w_ff, error, limit, tau_ff = 0.0, self.u_hold - enc, self.hold, 0.0
-        w_ref = w_ff + self.kp * error
-        if w_ref > self.max_speed:
-            w_ref = self.max_speed
-        elif w_ref < -self.max_speed:
-            w_ref = -self.max_speed
+        w_ref = w_ff + kp * error
+        if w_ref > max_speed:
+            w_ref = max_speed
+        elif w_ref < -max_speed:
+            w_ref = -max_speed
         e = w_ref - w_est
-        i_ref = (self.kv * e + self.integ + tau_ff) * self.nkt_inv
+        i_ref = (kv * e + self.integ + tau_ff) * nkt_inv
         if i_ref > limit:
             i_ref, self.limited = limit, True
         elif i_ref < -limit:
             i_ref, self.limited = -limit, True
         else:
             self.limited = False
-            self.integ += self.ki_h * e
+            self.integ += ki_h * e
         i0 = self.i
-        ke_n = self.ke_n
-        v = ke_n * w_est + self.deadbeat * (i_ref - self.decay * i0)
+        v = ke_n * w_est + deadbeat * (i_ref - decay * i0)
         bus = self.bus
         if v > bus:
             v = bus
         elif v < -bus:
             v = -bus
-        h = self.h
-        if self.inv_r == 0.0:
-            i1 = i0 + (v - ke_n * u_dot) * self.h_over_l
+        if inv_r == 0.0:
+            i1 = i0 + (v - ke_n * u_dot) * h_over_l
             area, area2 = 0.5 * h * (i0 + i1), h * (i0 * i0 + i0 * i1 + i1 * i1) / 3.0
         else:
-            i_inf = (v - ke_n * u_dot) * self.inv_r
+            i_inf = (v - ke_n * u_dot) * inv_r
             d = i0 - i_inf
-            i1 = i_inf + d * self.decay
-            da = d * self.area
+            i1 = i_inf + d * decay
+            da = d * c_area
             area = i_inf * h + da
-            area2 = i_inf * (i_inf * h + 2.0 * da) + d * d * self.area2
+            area2 = i_inf * (i_inf * h + 2.0 * da) + d * d * c_area2
         self.i, self.voltage = i1, v
         self.e_elec += v * area
-        self.e_copper += self.r * area2
-        tau_em = self.nkt * area * self.inv_h
+        self.e_copper += r * area2
+        tau_em = nkt * area * inv_h
         self.tau_em = tau_em
-        loss = (self.one_minus_eta * abs(tau_em) + self.loss_n) * sign + self.visc_n2 * u_dot
+        loss = (one_minus_eta * abs(tau_em) + loss_n) * sign + visc_n2 * u_dot
         self.loss = loss
         return tau_em - loss
 
