@@ -168,43 +168,6 @@ def pingpong_rate():
     return rate
 
 
-def closed_loop_rtf():
-    """Generator + controller + hw_sim in lockstep on one EventsExecutor: sim s per wall s."""
-    try:
-        from robur_control.controller_node import ControllerNode
-        from robur_control.generator_node import TrajectoryGeneratorNode
-        from rclpy.parameter import Parameter
-    except ImportError as exc:
-        return None, f'unavailable ({exc})'
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    executor = EventsExecutor(context=context)
-    sim_param = [Parameter('use_sim_time', value=True)]
-    try:
-        nodes = [HwSimNode(context=context),
-                 TrajectoryGeneratorNode(context=context, parameter_overrides=sim_param),
-                 ControllerNode(context=context, parameter_overrides=sim_param)]
-    except Exception as exc:   # another package's start-up: report, do not crash the bench
-        context.try_shutdown()
-        return None, f'unavailable ({type(exc).__name__}: {exc})'
-    sim = nodes[0]
-    for n in nodes:
-        executor.add_node(n)
-    spin_until(executor, lambda: sim.tick >= 200, 10.0)
-    sim.supervisor.arm(True, sim.plant.t)
-    t0, k0 = time.perf_counter(), sim.tick
-    spin_until(executor, lambda: False, LOCKSTEP_WALL)
-    ticks = sim.tick - k0
-    wall = time.perf_counter() - t0
-    note = f'{ticks} ticks, {sim.counters["lockstep_timeouts"]} timeouts, ' \
-           f'armed={sim.supervisor.armed}'
-    executor.shutdown(timeout_sec=1.0)
-    for n in nodes:
-        n.destroy_node()
-    context.try_shutdown()
-    return ticks * 1e-3 / wall if ticks else None, note
-
-
 def _timed(acc, stack, label, fn):
     """fn wrapped to add its wall time, less that of timed calls inside it, to acc[label]."""
     def timed(*args):
@@ -220,29 +183,8 @@ def _timed(acc, stack, label, fn):
     return timed
 
 
-def closed_loop_breakdown():
-    """Wall µs per tick of the closed loop by component: each node's callbacks, each topic's
-    publish (serialise + DDS write), the plant; the rest is the executor, DDS delivery and
-    deserialisation. Callbacks are wrapped generically (by node and topic), not by name."""
-    try:
-        from robur_control.controller_node import ControllerNode
-        from robur_control.generator_node import TrajectoryGeneratorNode
-        from rclpy.parameter import Parameter
-    except ImportError:
-        return []
-    acc, stack = collections.Counter(), []
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    executor = EventsExecutor(context=context)
-    sim_param = [Parameter('use_sim_time', value=True)]
-    try:
-        nodes = [HwSimNode(context=context),
-                 TrajectoryGeneratorNode(context=context, parameter_overrides=sim_param),
-                 ControllerNode(context=context, parameter_overrides=sim_param)]
-    except Exception:
-        context.try_shutdown()
-        return []
-    sim = nodes[0]
+def _instrument(nodes, acc, stack):
+    """Time every callback and publish by node and topic (generic: no robur_control names)."""
     for node in nodes:
         name = node.get_name()
         for sub in node.subscriptions:
@@ -252,20 +194,62 @@ def closed_loop_breakdown():
             timer.callback = _timed(acc, stack, f'{name}: timers', timer.callback)
         for pub in node.publishers:
             pub.publish = _timed(acc, stack, f'{name}: publish {pub.topic_name}', pub.publish)
+    sim = nodes[0]
     sim.plant.advance = _timed(acc, stack, 'hw_sim: plant.advance (physics)', sim.plant.advance)
-    for node in nodes:
-        executor.add_node(node)
+
+
+def closed_loop(acc=None):
+    """Generator + controller + hw_sim in lockstep on one EventsExecutor.
+
+    Returns (sim s per wall s or None, note, wall ns, ticks); with ``acc`` (a Counter) every
+    callback and publish is timed into it, over the measured ticks only.
+    """
+    try:
+        from robur_control.controller_node import ControllerNode
+        from robur_control.generator_node import TrajectoryGeneratorNode
+        from rclpy.parameter import Parameter
+    except ImportError as exc:
+        return None, f'unavailable ({exc})', 0, 0
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = EventsExecutor(context=context)
+    sim_param = [Parameter('use_sim_time', value=True)]
+    try:
+        nodes = [HwSimNode(context=context),
+                 TrajectoryGeneratorNode(context=context, parameter_overrides=sim_param),
+                 ControllerNode(context=context, parameter_overrides=sim_param)]
+    except Exception as exc:   # another package's start-up: report, do not crash the bench
+        context.try_shutdown()
+        return None, f'unavailable ({type(exc).__name__}: {exc})', 0, 0
+    sim = nodes[0]
+    if acc is not None:
+        _instrument(nodes, acc, [])
+    for n in nodes:
+        executor.add_node(n)
     spin_until(executor, lambda: sim.tick >= 200, 10.0)
     sim.supervisor.arm(True, sim.plant.t)
-    spin_until(executor, lambda: sim.tick >= 400, 10.0)
-    acc.clear()
+    spin_until(executor, lambda: sim.tick >= 300, 10.0)
+    if acc is not None:
+        acc.clear()
     t0, k0 = time.perf_counter_ns(), sim.tick
     spin_until(executor, lambda: False, LOCKSTEP_WALL)
-    wall, ticks = time.perf_counter_ns() - t0, sim.tick - k0
+    ticks = sim.tick - k0
+    wall = time.perf_counter_ns() - t0
+    note = f'{ticks} ticks, {sim.counters["lockstep_timeouts"]} timeouts, ' \
+           f'armed={sim.supervisor.armed}'
     executor.shutdown(timeout_sec=1.0)
-    for node in nodes:
-        node.destroy_node()
+    for n in nodes:
+        n.destroy_node()
     context.try_shutdown()
+    return ticks * 1e6 / wall if ticks else None, note, wall, ticks
+
+
+def closed_loop_breakdown():
+    """[(component, wall µs per tick)] of an instrumented closed-loop run: each node's callbacks,
+    each topic's publish (serialise + DDS write), the plant; the rest is the executor, DDS
+    delivery, deserialisation and the spin loop."""
+    acc = collections.Counter()
+    _, _, wall, ticks = closed_loop(acc)
     if not ticks:
         return []
     rows = [(label, spent / ticks / 1e3) for label, spent in acc.most_common()]
@@ -281,7 +265,7 @@ def main():
     floor = kinematics_floor(PLANT_SECONDS)
     lock, timeouts = lockstep_rate()
     ping = pingpong_rate()
-    loop, note = closed_loop_rtf()
+    loop, note, _, _ = closed_loop()
     per_step = 1e6 / (plant * 10000)
     rows = [
         ('plant alone, 10 kHz physics: sim s / wall s', f'{plant:.1f}x',
