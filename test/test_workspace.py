@@ -46,3 +46,29 @@ def test_the_expected_executables_are_declared():
     assert {'trajectory_generator', 'controller'} <= found['robur_control']
     assert 'hw_sim' in found['robur_hw_sim']
     assert {'recorder', 'robur'} <= found['robur_bringup']
+
+
+NODE_CONFIGS = {
+    'trajectory_generator': ('robur_control.generator_node', 'TrajectoryGeneratorNode'),
+    'controller': ('robur_control.controller_node', 'ControllerNode'),
+    'hw_sim': ('robur_hw_sim.node', 'HwSimNode'),
+}
+
+
+@pytest.mark.parametrize('node_name', NODE_CONFIGS)
+def test_each_parameter_file_lists_every_declared_parameter(node_name, ros_context):
+    """config/<node>.yaml is the place users read the parameters: it must name all of them."""
+    import importlib
+
+    import yaml
+    from ament_index_python.packages import get_package_share_directory
+    path = pathlib.Path(get_package_share_directory('robur_bringup')) / 'config' / f'{node_name}.yaml'
+    listed = set(yaml.safe_load(path.read_text())[node_name]['ros__parameters'])
+    module, cls = NODE_CONFIGS[node_name]
+    node = getattr(importlib.import_module(module), cls)(context=ros_context)
+    try:
+        declared = set(node._parameters) - {'use_sim_time', 'start_type_description_service'}
+    finally:
+        node.destroy_node()
+    assert not declared - listed, f'{path.name} does not list {sorted(declared - listed)}'
+    assert not listed - declared - {'use_sim_time'}, f'{path.name} lists unknown {sorted(listed - declared)}'

@@ -64,6 +64,7 @@ hw_sim:
     faults.watchdog_timeout: 0.05
     faults.overcurrent_time: 0.5
     faults.following_error: 0.3
+    faults.speed_margin: 0.5
     faults.stuck_speed: 0.5
     faults.stuck_time: 0.1
     faults.encoder_missed: 50
