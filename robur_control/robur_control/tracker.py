@@ -150,10 +150,18 @@ class Tracker:
         return out
 
     def rates(self, measured, u_dot):
-        """[(α̇m, ϕ̇m)] front, rear from the measured motor speeds (``Geometry.state_velocities``)."""
-        return [tuple(float(x) for x in self.g.state_velocities(alpha, phi, u_dot[2 * i],
-                                                                 u_dot[2 * i + 1]))
-                for i, (_, phi, alpha) in enumerate(measured)]
+        """[(α̇m, ϕ̇m)] front, rear from the measured motor speeds, every tick.
+
+        ``Geometry.state_velocities`` on scalars, through the scalar fast path (the numpy one
+        costs ~25 µs per call): α̇ = (u̇1 + u̇2)/2, ϕ̇ = ((u̇2 − u̇1)/2 − Jα α̇) / (1 + Jϕ).
+        """
+        out = []
+        for i, (_, phi, alpha) in enumerate(measured):
+            u1_dot, u2_dot = u_dot[2 * i], u_dot[2 * i + 1]
+            _, j_alpha, j_phi = self.g.theta_jacobian_scalar(alpha, phi)
+            alpha_dot = 0.5 * (u1_dot + u2_dot)
+            out.append((alpha_dot, (0.5 * (u2_dot - u1_dot) - j_alpha * alpha_dot) / (1.0 + j_phi)))
+        return out
 
     # -- the tick ----------------------------------------------------------------
 

@@ -154,3 +154,16 @@ def _motor_speeds(alpha, phi, alpha_dot, phi_dot):
     law = MechanismLaw(G, LawConfig(), alpha, phi)
     law.reset(alpha, phi, alpha_dot, phi_dot)
     return law.u_dot
+
+
+def test_measured_rates_match_the_kinematics_state_velocities():
+    """The per-tick scalar path of (α̇, ϕ̇) from motor speeds agrees with Geometry.state_velocities."""
+    tracker = Tracker(G, LawConfig(), TrackerConfig())
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        alpha, phi = rng.uniform(-10, 10, 2), rng.uniform(-1.2, 1.2, 2)
+        u_dot = rng.uniform(-60, 60, 4)
+        measured = [(0.0, phi[i], alpha[i]) for i in range(2)]
+        for i, (alpha_dot, phi_dot) in enumerate(tracker.rates(measured, u_dot)):
+            expected = G.state_velocities(alpha[i], phi[i], u_dot[2 * i], u_dot[2 * i + 1])
+            assert (alpha_dot, phi_dot) == pytest.approx(expected, rel=1e-12, abs=1e-12)
