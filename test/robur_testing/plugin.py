@@ -48,23 +48,24 @@ def ros_context():
         context.try_shutdown()
 
 
-@pytest.fixture(params=EXECUTORS)
-def any_executor(request, ros_context):
-    """Each test using it runs once per executor kind."""
-    executor = make_executor(request.param, ros_context)
+def _executor(kind, context):
+    executor = make_executor(kind, context)
     try:
         yield executor
     finally:
         executor.shutdown(timeout_sec=1.0)
+
+
+@pytest.fixture(params=EXECUTORS)
+def any_executor(request, ros_context):
+    """Each test using it runs once per executor kind."""
+    yield from _executor(request.param, ros_context)
 
 
 @pytest.fixture
 def events_executor(ros_context):
-    executor = make_executor('events', ros_context)
-    try:
-        yield executor
-    finally:
-        executor.shutdown(timeout_sec=1.0)
+    """An EventsExecutor on the test's context, the executor every node runs on."""
+    yield from _executor('events', ros_context)
 
 
 @pytest.fixture
