@@ -1,0 +1,63 @@
+"""The nodes as users start them with ``ros2 run``: three processes, the default parameter files,
+lockstep sim time across processes, armed through /hw_sim/arm, stopped with SIGINT."""
+import pathlib
+import signal
+import subprocess
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from robur_testing import spin_until
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool
+
+NODES = (('robur_hw_sim', 'hw_sim'), ('robur_control', 'controller'),
+         ('robur_control', 'trajectory_generator'))
+
+
+def start(package, executable):
+    from ament_index_python.packages import get_package_prefix, get_package_share_directory
+    exe = pathlib.Path(get_package_prefix(package)) / 'lib' / package / executable
+    params = pathlib.Path(get_package_share_directory('robur_bringup')) / 'config' / (
+        f'{executable}.yaml')
+    return subprocess.Popen([str(exe), '--ros-args', '--params-file', str(params)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def test_three_processes_fly_in_lockstep_and_stop_cleanly(node_factory, events_executor):
+    probe = node_factory('probe')
+    events_executor.add_node(probe)
+    stamps, states = [], []
+    probe.create_subscription(JointState, '/joint_states', lambda m: stamps.append(
+        m.header.stamp.sec + m.header.stamp.nanosec * 1e-9), 100)
+    probe.create_subscription(DiagnosticArray, '/diagnostics', lambda m: states.extend(
+        kv.value for s in m.status if s.name == 'controller' for kv in s.values
+        if kv.key == 'state'), 100)
+    arm = probe.create_client(SetBool, '/hw_sim/arm')
+    processes = [start(*node) for node in NODES]
+    try:
+        assert spin_until(events_executor, lambda: 'ready' in states, timeout=30.0), states
+        future = arm.call_async(SetBool.Request(data=True))
+        assert spin_until(events_executor, future.done, timeout=10.0)
+        assert future.result().success
+        assert spin_until(events_executor, lambda: 'tracking' in states, timeout=15.0), states
+        armed_at = stamps[-1]
+        # Lockstep across processes: the simulation advances one control period per command.
+        assert spin_until(events_executor, lambda: stamps and stamps[-1] > armed_at + 1.0,
+                          timeout=30.0), f'sim time stuck at {stamps[-1] if stamps else None}'
+        recent = stamps[-200:]
+        steps = {round(b - a, 6) for a, b in zip(recent, recent[1:])}
+        assert steps <= {0.0, 0.001}, steps
+        assert all(p.poll() is None for p in processes), 'a node died'
+    finally:
+        for p in processes:
+            p.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + 15.0
+        outputs = []
+        for p in processes:
+            try:
+                outputs.append(p.communicate(timeout=max(0.1, deadline - time.monotonic()))[0])
+            except subprocess.TimeoutExpired:
+                p.kill()
+                outputs.append(p.communicate()[0] + '\n[did not stop within 15 s of SIGINT]')
+    for (package, executable), p, out in zip(NODES, processes, outputs):
+        assert p.returncode == 0, f'{executable} exited {p.returncode}:\n{out}'
