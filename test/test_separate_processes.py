@@ -23,6 +23,17 @@ def start(package, executable):
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
+def call_with_retries(executor, client, request, attempts=5, timeout=2.0):
+    """A service call across processes: a request sent while the server's response writer is
+    still matching the client may go unanswered, so an idempotent call is simply repeated."""
+    for _ in range(attempts):
+        future = client.call_async(request)
+        if spin_until(executor, future.done, timeout=timeout):
+            return future.result()
+        client.remove_pending_request(future)
+    raise AssertionError(f'no answer from {client.srv_name} after {attempts} calls')
+
+
 def test_three_processes_fly_in_lockstep_and_stop_cleanly(node_factory, events_executor):
     probe = node_factory('probe')
     events_executor.add_node(probe)
@@ -36,9 +47,8 @@ def test_three_processes_fly_in_lockstep_and_stop_cleanly(node_factory, events_e
     processes = [start(*node) for node in NODES]
     try:
         assert spin_until(events_executor, lambda: 'ready' in states, timeout=30.0), states
-        future = arm.call_async(SetBool.Request(data=True))
-        assert spin_until(events_executor, future.done, timeout=10.0)
-        assert future.result().success
+        assert spin_until(events_executor, arm.service_is_ready, timeout=10.0)
+        assert call_with_retries(events_executor, arm, SetBool.Request(data=True)).success
         assert spin_until(events_executor, lambda: 'tracking' in states, timeout=15.0), states
         armed_at = stamps[-1]
         # Lockstep across processes: the simulation advances one control period per command.
