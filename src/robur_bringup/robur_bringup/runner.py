@@ -184,6 +184,11 @@ class System:
                 for kv in status.values:
                     if kv.key == 'state':
                         self.controller_state = kv.value
+        if self._arm_future is not None and not self._arm_future.done():
+            # Unanswered since the last report: a request sent while the service's response
+            # path is still being matched can be lost. Arming is idempotent: ask again.
+            self._arm_client.remove_pending_request(self._arm_future)
+            self._arm_future = None
         if (not self.armed and self._arm_future is None
                 and self.controller_state in ('ready', 'tracking')
                 and self._arm_client.service_is_ready()):
