@@ -38,13 +38,23 @@ SETTLE = 0.75               # s of sim time before measuring
 BEATS = 2
 
 
-def _case_params(base, regime, frequency):
+def regime_flight(regime, frequency, aero):
+    """The flight condition of a Table 1 regime at ``frequency``: (aero, dihedral, incidence).
+
+    The middle of the speed band, the preset semi-amplitudes (rad), and ``aero`` at that speed
+    with the mean wing pitch trimmed so that the beat-mean lift carries the bird.
+    """
     speed = 0.5 * sum(regime.speed)
     dihedral = table1.preset_semi_amplitude(regime, 'dihedral')
     incidence = table1.preset_semi_amplitude(regime, 'shoulder_incidence')
-    aero = replace(base.aero, flight_speed=speed)
+    aero = replace(aero, flight_speed=speed)
     aero = replace(aero, mean_pitch=trim_mean_pitch(aero, dihedral, frequency,
                                                      incidence_amplitude=incidence))
+    return aero, dihedral, incidence
+
+
+def _case_params(base, regime, frequency):
+    aero, dihedral, incidence = regime_flight(regime, frequency, base.aero)
     return replace(base, aero=aero), dihedral, incidence
 
 

@@ -297,17 +297,12 @@ def regime_parameters(regime, frequency):
     hw_sim flies the middle of the speed band with the mean wing pitch trimmed so that the
     beat-mean lift carries the bird (as ``robur_hw_sim.sizing`` does).
     """
-    from dataclasses import replace
-    from robur_hw_sim.aero import AeroParams, trim_mean_pitch
-    from robur_kinematics import table1
-    dihedral = table1.preset_semi_amplitude(regime, 'dihedral')
-    incidence = table1.preset_semi_amplitude(regime, 'shoulder_incidence')
-    speed = 0.5 * sum(regime.speed)
-    pitch = trim_mean_pitch(replace(AeroParams(), flight_speed=speed), dihedral, frequency,
-                            incidence_amplitude=incidence)
+    from robur_hw_sim.aero import AeroParams
+    from robur_hw_sim.sizing import regime_flight
+    aero, dihedral, incidence = regime_flight(regime, frequency, AeroParams())
     generator = {'frequency': float(frequency), 'dihedral_amplitude_deg': math.degrees(dihedral),
                  'shoulder_incidence_amplitude_deg': math.degrees(incidence)}
-    return generator, {'flight_speed': speed, 'aero.mean_pitch': pitch}
+    return generator, {'flight_speed': aero.flight_speed, 'aero.mean_pitch': aero.mean_pitch}
 
 
 def figures(log, start, end=math.inf):
