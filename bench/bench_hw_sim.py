@@ -244,6 +244,81 @@ def closed_loop(acc=None):
     return ticks * 1e6 / wall if ticks else None, note, wall, ticks
 
 
+def skeleton_rate():
+    """The closed loop's traffic with no computation: the floor of rclpy + Fast DDS here.
+
+    Three nodes on one EventsExecutor exchange what the real ones do per 1 kHz tick, with
+    messages built once: the simulator answers each /motor_commands with /joint_states
+    (6 joints) and /clock (and /drives/status every 10 ticks), the sim-time controller
+    answers each /joint_states with /motor_commands and /wing/state, the sim-time generator
+    publishes a 101-point /wing/trajectory window at 20 Hz. Ticks per wall second / 1000 is
+    the real-time factor any Python implementation of this node graph is held under.
+    """
+    from rclpy.parameter import Parameter
+    from builtin_interfaces.msg import Duration
+    from robur_control.messages import motor_command
+    from robur_msgs.msg import DrivesStatus, DriveStatus, MechanismState, WingState
+    from rosgraph_msgs.msg import Clock
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    executor = EventsExecutor(context=context)
+    sim_param = [Parameter('use_sim_time', value=True)]
+    sim = rclpy.create_node('skeleton_sim', context=context)
+    ctl = rclpy.create_node('skeleton_controller', context=context, parameter_overrides=sim_param)
+    gen = rclpy.create_node('skeleton_generator', context=context, parameter_overrides=sim_param)
+    joints = JointState(name=list(MOTORS) + ['dihedral', 'shoulder_incidence'],
+                        position=[0.1] * 6, velocity=[0.2] * 6, effort=[0.3] * 6)
+    clock = Clock(clock=joints.header.stamp)
+    status = DrivesStatus(drives=[DriveStatus(name=m) for m in MOTORS])
+    wing = WingState(front=MechanismState(name='front'), rear=MechanismState(name='rear'))
+    window = JointTrajectory(joint_names=['dihedral', 'shoulder_incidence'], points=[
+        JointTrajectoryPoint(positions=[0.1, 0.2], velocities=[0.3, 0.4], accelerations=[0.5, 0.6],
+                             time_from_start=Duration(nanosec=5_000_000 * i)) for i in range(101)])
+    depth = 1000
+    pubs = dict(joints=sim.create_publisher(JointState, '/joint_states', depth),
+                clock=sim.create_publisher(Clock, '/clock', 10),
+                status=sim.create_publisher(DrivesStatus, '/drives/status', depth),
+                command=ctl.create_publisher(JointState, '/motor_commands', depth),
+                wing=ctl.create_publisher(WingState, '/wing/state', depth),
+                window=gen.create_publisher(JointTrajectory, '/wing/trajectory', 10))
+    state = {'tick': 0}
+
+    def advance(_):
+        state['tick'] += 1
+        joints.header.stamp.sec, joints.header.stamp.nanosec = divmod(state['tick'] * 1_000_000,
+                                                                      1_000_000_000)
+        pubs['joints'].publish(joints)
+        pubs['clock'].publish(clock)
+        if state['tick'] % 10 == 0:
+            pubs['status'].publish(status)
+
+    def control(msg):
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        pubs['command'].publish(motor_command(ns, [0.0] * 4, [0.0] * 4))
+        pubs['wing'].publish(wing)
+
+    sim.create_subscription(JointState, '/motor_commands', advance, 10)
+    ctl.create_subscription(JointState, '/joint_states', control, 10)
+    ctl.create_subscription(JointTrajectory, '/wing/trajectory', lambda _: None, 10)
+    ctl.create_subscription(DrivesStatus, '/drives/status', lambda _: None, 10)
+    gen.create_timer(0.05, lambda: pubs['window'].publish(window))
+    for n in (sim, ctl, gen):
+        executor.add_node(n)
+    spin_until(executor, lambda: ctl.count_subscribers('/motor_commands') > 0, 5.0)
+    advance(None)
+    spin_until(executor, lambda: state['tick'] >= 300, 10.0)
+    t0, k0 = time.perf_counter_ns(), state['tick']
+    spin_until(executor, lambda: False, LOCKSTEP_WALL)
+    ticks = state['tick'] - k0
+    wall = time.perf_counter_ns() - t0
+    executor.shutdown(timeout_sec=1.0)
+    for n in (sim, ctl, gen):
+        n.destroy_node()
+    context.try_shutdown()
+    return ticks * 1e6 / wall
+
+
 def closed_loop_breakdown():
     """[(component, wall µs per tick)] of an instrumented closed-loop run: each node's callbacks,
     each topic's publish (serialise + DDS write), the plant; the rest is the executor, DDS
@@ -266,6 +341,7 @@ def main():
     lock, timeouts = lockstep_rate()
     ping = pingpong_rate()
     loop, note, _, _ = closed_loop()
+    skeleton = skeleton_rate()
     per_step = 1e6 / (plant * 10000)
     rows = [
         ('plant alone, 10 kHz physics: sim s / wall s', f'{plant:.1f}x',
@@ -277,7 +353,9 @@ def main():
          f'{plant:.1f}x', f'{lock / 1000 / plant:.2f}', ''),
         ('lockstep timeouts during the run', str(timeouts), '', '', '', '0'),
         ('closed loop generator+controller+hw_sim RTF',
-         f'{loop:.2f}x' if loop else 'n/a', note, '', '', '>= 5x'),
+         f'{loop:.2f}x' if loop else 'n/a', 'its message skeleton, no computation',
+         f'{skeleton:.2f}x', f'{loop / skeleton:.2f}' if loop else '', '>= 5x'),
+        ('closed loop run', note, '', '', '', ''),
     ]
     report('hw_sim', rows)
     print('\nwhere the plant time goes (cProfile, share of total time, 0.3 s sim):')

@@ -110,6 +110,21 @@ def speed_filter_gain(p, h):
     return 1.0 - math.exp(-TWO_PI * p.speed_filter_hz * h)
 
 
+def current_step(i0, v, u_dot, ke_n, inv_r, h_over_l, decay, h, c_area, c_area2):
+    """The exact electrical step with V and u̇ held: (i(h), ∫i dt, ∫i² dt) (module docstring).
+
+    ke_n = Ke N, inv_r = 1/R (0: the R = 0 limit, h_over_l = h/L), decay, c_area, c_area2
+    from ``StepConstants``.
+    """
+    if inv_r == 0.0:
+        i1 = i0 + (v - ke_n * u_dot) * h_over_l
+        return i1, 0.5 * h * (i0 + i1), h * (i0 * i0 + i0 * i1 + i1 * i1) / 3.0
+    i_inf = (v - ke_n * u_dot) * inv_r
+    d = i0 - i_inf
+    da = d * c_area
+    return i_inf + d * decay, i_inf * h + da, i_inf * (i_inf * h + 2.0 * da) + d * d * c_area2
+
+
 def quantise(u, resolution):
     """Encoder reading of output angle u: nearest count (multi-turn, unwrapped)."""
     return math.floor(u / resolution + 0.5) * resolution
@@ -231,16 +246,8 @@ class Drive:
             v = bus
         elif v < -bus:
             v = -bus
-        if inv_r == 0.0:
-            i1 = i0 + (v - ke_n * u_dot) * h_over_l
-            area, area2 = 0.5 * h * (i0 + i1), h * (i0 * i0 + i0 * i1 + i1 * i1) / 3.0
-        else:
-            i_inf = (v - ke_n * u_dot) * inv_r
-            d = i0 - i_inf
-            i1 = i_inf + d * decay
-            da = d * c_area
-            area = i_inf * h + da
-            area2 = i_inf * (i_inf * h + 2.0 * da) + d * d * c_area2
+        i1, area, area2 = current_step(i0, v, u_dot, ke_n, inv_r, h_over_l, decay, h, c_area,
+                                       c_area2)
         self.i, self.voltage = i1, v
         self.e_elec += v * area
         self.e_copper += r * area2

@@ -67,6 +67,30 @@ def theta_derivatives(a, b, L, alpha, phi):
             first * (uu - r * r * cube) + second * l_p * l_p)
 
 
+def mass_inverse(two_jr, n2, nm1, n, wmm, ja, jp):
+    """(i11, i12, i22): the inverse of one mechanism's own block M_m (docstring) at g = (Jα, Jϕ).
+
+    two_jr = 2 J_r, n2 = N², nm1 = N − 1, n = N, wmm its diagonal entry of W.
+    """
+    e1, e2 = nm1 * ja, nm1 * jp + n
+    a11 = two_jr * (n2 + e1 * e1) + wmm * ja * ja
+    a12 = two_jr * e1 * e2 + wmm * ja * jp
+    a22 = two_jr * e2 * e2 + wmm * jp * jp
+    inv = 1.0 / (a11 * a22 - a12 * a12)
+    return a22 * inv, -a12 * inv, a11 * inv
+
+
+def half_kick(p0, p1, v0, v1, f0, f1, half, kin, rot, nm1, n, wmm):
+    """p + h/2 (Q + ∂T/∂q) of one uncoupled mechanism (W_fr = 0) at rates v: (p0, p1).
+
+    kin = (θ, Jα, Jϕ, θαα, θαϕ, θϕϕ); rot = 2 J_r (N − 1); Q = (f0, f1) held.
+    """
+    td = kin[1] * v0 + kin[2] * v1
+    big = rot * (nm1 * td + n * v1) + wmm * td
+    return (p0 + half * (f0 + big * (kin[3] * v0 + kin[4] * v1)),
+            p1 + half * (f1 + big * (kin[4] * v0 + kin[5] * v1)))
+
+
 def gear_partials(mode, ratio):
     """(k_f, k_r): incidence = k_f θ_front + k_r θ_rear for the robur_kinematics gear relation.
 

@@ -27,19 +27,24 @@ booked per step as Q_θ·Δθ, so the balance stays exact in form; the tests sho
 aero work changes < 1% against evaluating every step.
 """
 import math
+import operator
 import random
 from dataclasses import dataclass, field
 
 from robur_kinematics import DEFAULT_GEOMETRY
 from robur_kinematics.gears import DEFAULT_MODE, DEFAULT_RATIO
 
+import numpy as np
+
+from robur_hw_sim import kernel
 from robur_hw_sim.aero import AeroParams, WingAero
 from robur_hw_sim.drive import Drive, DriveParams
-from robur_hw_sim.linkage import (InertiaParams, gear_partials, motor_angles, theta_derivatives,
-                                  wing_side_inertia)
+from robur_hw_sim.linkage import (InertiaParams, gear_partials, half_kick, mass_inverse,
+                                  motor_angles, theta_derivatives, wing_side_inertia)
 from robur_hw_sim.thermal import ThermalParams, winding_temperature
 
 HALF_PI = 0.5 * math.pi
+_DRIVE_STATE = operator.attrgetter(*kernel.DRIVE_FIELDS)     # one drive's row of kernel state
 _BAUMGARTE = 0.2    # fraction of a stuck rotor's position drift removed per step
 
 
@@ -57,6 +62,7 @@ class PlantParams:
     gear_ratio: float = DEFAULT_RATIO
     belt_stiffness: float = 0.0       # N·m/rad between front output and wings; 0 = rigid belt
     belt_damping: float = 0.0         # N·m·s/rad, with a compliant belt
+    compiled: bool = True             # the compiled kernel where it applies (needs numba)
     seed: int = 1
 
     def validate(self):
@@ -125,6 +131,12 @@ class Plant:
         self.e_friction = self.e_aero = self.e_brake = 0.0
         self.e_kinetic0 = self.kinetic_energy + self.potential_energy
         self.e_magnetic0 = 0.0
+        self.compiled = params.compiled and kernel.advance_steps is not None
+        if self.compiled:
+            self._kernel_constants = (np.array([d.k for d in self.drives]),
+                                      np.array(self._mconst), np.array(self._abl))
+            # Compile (or load the cache) now, not mid-run; zero steps change nothing.
+            kernel.advance_steps(0, 0, *self._pack(), *self._kernel_constants)
 
     # -- configuration-dependent algebra ---------------------------------------------
 
@@ -133,14 +145,7 @@ class Plant:
 
         The uncoupled fast path keeps only the first three (y and d serve W_fr ≠ 0).
         """
-        two_jr, n2, nm1, n = self._c
-        wmm = self.w[0] if m == 0 else self.w[2]
-        e1, e2 = nm1 * ja, nm1 * jp + n
-        a11 = two_jr * (n2 + e1 * e1) + wmm * ja * ja
-        a12 = two_jr * e1 * e2 + wmm * ja * jp
-        a22 = two_jr * e2 * e2 + wmm * jp * jp
-        inv_det = 1.0 / (a11 * a22 - a12 * a12)
-        i11, i12, i22 = a22 * inv_det, -a12 * inv_det, a11 * inv_det
+        i11, i12, i22 = mass_inverse(*self._c, self.w[0 if m == 0 else 2], ja, jp)
         y1, y2 = i11 * ja + i12 * jp, i12 * ja + i22 * jp
         return i11, i12, i22, y1, y2, ja * y1 + jp * y2
 
@@ -330,7 +335,7 @@ class Plant:
         self.e_aero -= self.wing_flap * d_wing
 
     def _mechanism_step(self, m, tau1, tau2, q_theta, q_end=None, wing_theta=0.0):
-        """The leapfrog of the module docstring for one mechanism when W_fr = 0, inlined.
+        """The leapfrog of the module docstring for one mechanism when W_fr = 0.
 
         With ``q_end`` (compliant belt) the second half kick takes the θ torque
         q_end − k (θ' − wing_theta) at the end position θ'; returns k (θ' − wing_theta).
@@ -342,33 +347,21 @@ class Plant:
         p0, p1, v0, v1 = self.p[i], self.p[j], self.v[i], self.v[j]
         f0 = tau1 * (1.0 - ja) + tau2 * (1.0 + ja) + q_theta * ja
         f1 = (tau2 - tau1) * (1.0 + jp) + q_theta * jp
+        kin = self.kin[m]
         for _ in range(2):
-            td = ja * v0 + jp * v1
-            big = rot * (nm1 * td + n * v1) + wmm * td
-            ph0 = p0 + half * (f0 + big * (haa * v0 + hap * v1))
-            ph1 = p1 + half * (f1 + big * (hap * v0 + hpp * v1))
+            ph0, ph1 = half_kick(p0, p1, v0, v1, f0, f1, half, kin, rot, nm1, n, wmm)
             v0, v1 = i11 * ph0 + i12 * ph1, i12 * ph0 + i22 * ph1
         # Predictor of M(q'): the Jacobian's Taylor step.
         d0, d1 = h * v0, h * v1
-        ja2, jp2 = ja + haa * d0 + hap * d1, jp + hap * d0 + hpp * d1
-        e1, e2 = nm1 * ja2, nm1 * jp2 + n
-        a11 = two_jr * (n2 + e1 * e1) + wmm * ja2 * ja2
-        a12 = two_jr * e1 * e2 + wmm * ja2 * jp2
-        a22 = two_jr * e2 * e2 + wmm * jp2 * jp2
-        inv = 1.0 / (a11 * a22 - a12 * a12)
+        b11, b12, b22 = mass_inverse(two_jr, n2, nm1, n, wmm, ja + haa * d0 + hap * d1,
+                                     jp + hap * d0 + hpp * d1)
         q = self.q
-        alpha = q[i] + half * (v0 + (a22 * ph0 - a12 * ph1) * inv)
-        phi = q[j] + half * (v1 + (a11 * ph1 - a12 * ph0) * inv)
+        alpha = q[i] + half * (v0 + b11 * ph0 + b12 * ph1)
+        phi = q[j] + half * (v1 + b12 * ph0 + b22 * ph1)
         a, b, L = self._abl
         kin = theta_derivatives(a, b, L, alpha, phi)
-        theta, ja, jp, haa, hap, hpp = kin
-        e1, e2 = nm1 * ja, nm1 * jp + n
-        a11 = two_jr * (n2 + e1 * e1) + wmm * ja * ja
-        a12 = two_jr * e1 * e2 + wmm * ja * jp
-        a22 = two_jr * e2 * e2 + wmm * jp * jp
-        inv = 1.0 / (a11 * a22 - a12 * a12)
-        i11, i12, i22 = a22 * inv, -a12 * inv, a11 * inv
-        conf = (i11, i12, i22)          # the uncoupled path needs only A⁻¹
+        theta, ja, jp = kin[:3]
+        conf = i11, i12, i22 = mass_inverse(two_jr, n2, nm1, n, wmm, ja, jp)
         spring = 0.0
         if q_end is not None:
             spring = self.params.belt_stiffness * (theta - wing_theta)
@@ -376,10 +369,7 @@ class Plant:
             f0 = tau1 * (1.0 - ja) + tau2 * (1.0 + ja) + q_end * ja
             f1 = (tau2 - tau1) * (1.0 + jp) + q_end * jp
         v0, v1 = i11 * ph0 + i12 * ph1, i12 * ph0 + i22 * ph1
-        td = ja * v0 + jp * v1
-        big = rot * (nm1 * td + n * v1) + wmm * td
-        p0 = ph0 + half * (f0 + big * (haa * v0 + hap * v1))
-        p1 = ph1 + half * (f1 + big * (hap * v0 + hpp * v1))
+        p0, p1 = half_kick(ph0, ph1, v0, v1, f0, f1, half, kin, rot, nm1, n, wmm)
         v0, v1 = i11 * p0 + i12 * p1, i12 * p0 + i22 * p1
         q[i], q[j], self.p[i], self.p[j], self.v[i], self.v[j] = alpha, phi, p0, p1, v0, v1
         self.kin[m], self.conf[m] = kin, conf
@@ -449,10 +439,53 @@ class Plant:
 
     def advance(self, n):
         """n physics steps, then the thermal update over their span."""
-        step = self.step
-        for _ in range(n):
-            step()
+        if self.compiled and self.fast and not (self.belt or self.any_stuck) and not any(
+                d.noise or d.dropout for d in self.drives):
+            self._advance_compiled(n)
+        else:
+            step = self.step
+            for _ in range(n):
+                step()
         self.update_thermal(n * self.h)
+
+    def _advance_compiled(self, n):
+        """``step`` n times in the compiled kernel, the aero update between its runs."""
+        dk, mc, abl = self._kernel_constants
+        while True:
+            run = n
+            if self.wing is not None:
+                phase = self.steps % self.aero_every
+                if phase == 0:
+                    self._update_aero()
+                run = min(n, self.aero_every - phase)
+            s, ds = self._pack()
+            kernel.advance_steps(run, self.steps, s, ds, dk, mc, abl)
+            self._unpack(s, ds)
+            self.steps += run
+            self.t = self.steps * self.h
+            n -= run
+            if n <= 0:
+                return
+
+    def _pack(self):
+        kf, kr = self.kin
+        s = np.array(self.q + self.p + self.v + list(kf) + list(kr) + list(self.conf[0][:3])
+                     + list(self.conf[1][:3]) + self.u + self.u_dot + self.theta_dot
+                     + self.q_theta + [self.e_friction, self.e_aero])
+        ds = np.array([_DRIVE_STATE(d) for d in self.drives], dtype=float)
+        return s, ds
+
+    def _unpack(self, s, ds):
+        s = s.tolist()
+        self.q, self.p, self.v = s[0:4], s[4:8], s[8:12]
+        self.kin = [tuple(s[12:18]), tuple(s[18:24])]
+        self.conf = [tuple(s[24:27]), tuple(s[27:30])]
+        self.u, self.u_dot, self.theta_dot = s[30:34], s[34:38], s[38:40]
+        self.e_friction, self.e_aero = s[42], s[43]
+        for d, row in zip(self.drives, ds[:, kernel.I:].tolist()):
+            (d.i, d.integ, d.w_est, d.enc, d.voltage, d.tau_em, d.loss, limited, d.e_elec,
+             d.e_copper) = row
+            d.limited = limited != 0.0
 
     def update_thermal(self, dt):
         tp = self.params.thermal

@@ -7,8 +7,9 @@ import pytest
 from robur_kinematics import DEFAULT_GEOMETRY as G
 
 from robur_hw_sim.aero import AeroParams, WingAero, cycle_average, trim_mean_pitch
-from robur_hw_sim.drive import ACTIVE, OFF, Drive, DriveParams, quantise
-from robur_hw_sim.faults import Supervisor
+from robur_hw_sim import kernel
+from robur_hw_sim.drive import ACTIVE, HOLD, OFF, Drive, DriveParams, quantise
+from robur_hw_sim.faults import Injection, Supervisor
 from robur_hw_sim.linkage import kinetic_energy_direct, theta_derivatives
 from robur_hw_sim.plant import Plant, PlantParams
 from robur_hw_sim.scenario import CrankCommand, run
@@ -173,6 +174,52 @@ def test_fast_path_equals_the_reference_path():
     # Same algorithm, operations ordered differently: equal to rounding.
     for x, y in ((a.q, b.q), (a.p, b.p), (a.u, b.u), ([a.e_elec, a.e_aero], [b.e_elec, b.e_aero])):
         assert x == pytest.approx(y, rel=1e-10, abs=1e-12)
+
+
+def test_compiled_kernel_equals_the_interpreted_plant_through_every_drive_mode():
+    """Armed, current-limited, sagging, held after a trip, one drive OFF: the same numbers."""
+    assert kernel.advance_steps is not None        # numba is a pinned requirement
+
+    def make(compiled):
+        plant = Plant(PlantParams(compiled=compiled), alpha=(1.0, 2.0), phi=(0.5, 0.2))
+        sup = Supervisor(plant)
+        sup.arm(True, 0.0)
+        return plant, sup
+    (a, sa), (b, sb) = make(True), make(False)
+    assert a.compiled and not b.compiled
+    command = CrankCommand(G, 4.0, 0.5, 0.2, alpha0=1.0)
+    seen = set()
+    for phase, (kind, value) in enumerate(((None, 0.0), (Injection.SUPPLY_SAG, 13.0),
+                                           (Injection.TRIP, 0.0))):
+        for plant, sup in ((a, sa), (b, sb)):
+            if kind is not None:
+                assert sup.inject(1, kind, value)[0]
+            run(plant, sup, command, 150,
+                on_tick=lambda p: seen.update((d.mode, d.limited) for d in p.drives))
+        for x, y in ((a.q, b.q), (a.p, b.p), (a.u, b.u), (a.u_dot, b.u_dot)):
+            assert x == pytest.approx(y, rel=1e-10, abs=1e-12)
+        for da, db in zip(a.drives, b.drives):
+            assert (da.mode, da.limited) == (db.mode, db.limited)
+            assert [da.i, da.enc, da.w_est, da.integ, da.e_elec, da.e_copper] == pytest.approx(
+                [db.i, db.enc, db.w_est, db.integ, db.e_elec, db.e_copper], rel=1e-9, abs=1e-12)
+        assert [a.e_friction, a.e_aero, a.t] == pytest.approx([b.e_friction, b.e_aero, b.t],
+                                                              rel=1e-9, abs=1e-12)
+    assert {mode for mode, _ in seen} == {ACTIVE, HOLD, OFF} and (ACTIVE, True) in seen
+
+
+def test_injected_encoder_faults_and_stuck_rotors_run_interpreted_in_a_compiled_plant():
+    """The kernel has no encoder noise or brake: the plant leaves it for them, same numbers."""
+    runs = []
+    for compiled in (True, False):
+        plant, sup, command, _ = crank_run(0.1, compiled=compiled)
+        assert sup.inject(0, Injection.ENCODER_NOISE, 1e-4)[0]
+        assert sup.inject(3, Injection.STUCK, 0.0)[0]
+        run(plant, sup, command, 100)
+        runs.append(plant)
+    a, b = runs
+    assert a.q == pytest.approx(b.q, rel=1e-10)
+    assert [a.e_elec, a.e_brake] == pytest.approx([b.e_elec, b.e_brake], rel=1e-9)
+    assert a.e_brake > 0.0
 
 
 def test_lossless_drives_put_their_electrical_energy_into_motion():

@@ -1,0 +1,159 @@
+"""The plant's hot loop compiled: n physics steps of the usual (uncoupled, rigid-belt) plant.
+
+The same arithmetic as ``Drive.step`` and ``Plant._mechanism_step`` (their docstrings
+hold the physics), written over flat float arrays so that numba compiles it to machine
+code: CPython spends ~12 µs on a physics step, the compiled loop well under one.
+``Plant.advance`` uses it when nothing needs the reference path (no encoder noise or
+dropout, no stuck rotor, no compliant belt, uncoupled gear); the tests hold the two paths
+against each other. Without numba, ``advance_steps`` is None and the plant runs its
+reference path.
+
+Arrays (columns named below): ``s`` the plant state, ``ds`` one row of state per drive,
+``dk`` one row of step constants per drive (``Drive.k``), ``mc`` one row per mechanism
+(``Plant._mconst``), ``abl`` the geometry (a, b, L).
+"""
+import math
+
+from robur_hw_sim.drive import current_step
+from robur_hw_sim.linkage import half_kick, mass_inverse, theta_derivatives
+
+try:
+    import numba
+except ImportError:             # the plant falls back to its reference path
+    numba = None
+
+# Plant state s: q, p, v (α_f, ϕ_f, α_r, ϕ_r), kinematics (θ, Jα, Jϕ, θαα, θαϕ, θϕϕ)
+# and A⁻¹ (i11, i12, i22) per mechanism, motor angles and speeds, θ̇, held aero torques.
+Q, P, V, KIN, CONF, U, U_DOT, THETA_DOT, Q_THETA = 0, 4, 8, 12, 24, 30, 34, 38, 40
+E_FRICTION, E_AERO = 42, 43
+
+# One drive's state; those before I are inputs only (``Plant._unpack`` reads the rest back).
+DRIVE_FIELDS = ('mode', 'u_cmd', 'w_cmd', 't_cmd', 'tau_cmd', 'u_hold', 'limit', 'hold', 'bus',
+                'i', 'integ', 'w_est', 'enc', 'voltage', 'tau_em', 'loss', 'limited',
+                'e_elec', 'e_copper')
+(MODE, U_CMD, W_CMD, T_CMD, TAU_CMD, U_HOLD, LIMIT, HOLD, BUS, I, INTEG, W_EST, ENC, VOLTAGE,
+ TAU_EM, LOSS, LIMITED, E_ELEC, E_COPPER) = range(len(DRIVE_FIELDS))
+ACTIVE, OFF = 0.0, 2.0          # drive.ACTIVE, drive.OFF
+HALF_PI = 0.5 * math.pi
+
+
+def _drive_step(d, k, u, u_dot, t):
+    """``Drive.step`` without injected encoder faults, on state row d and constants k."""
+    (inv_res, res, k_filter, inv_h, sign_width, kp, max_speed, kv, nkt_inv, ki_h, ke_n,
+     deadbeat, decay, h, inv_r, h_over_l, c_area, c_area2, r, nkt, one_minus_eta, loss_n,
+     visc_n2) = (k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], k[8], k[9], k[10], k[11],
+                 k[12], k[13], k[14], k[15], k[16], k[17], k[18], k[19], k[20], k[21], k[22])
+    enc = math.floor(u * inv_res + 0.5) * res
+    w_est = d[W_EST] + k_filter * ((enc - d[ENC]) * inv_h - d[W_EST])
+    d[ENC], d[W_EST] = enc, w_est
+    sign = u_dot / (abs(u_dot) + sign_width)
+    mode = d[MODE]
+    if mode == OFF:
+        d[I] = d[VOLTAGE] = d[TAU_EM] = d[LIMITED] = 0.0
+        loss = loss_n * sign + visc_n2 * u_dot
+        d[LOSS] = loss
+        return -loss
+    if mode == ACTIVE:
+        w_ff = d[W_CMD]
+        error = d[U_CMD] + w_ff * (t - d[T_CMD]) - enc
+        limit, tau_ff = d[LIMIT], d[TAU_CMD]
+    else:
+        w_ff, error, limit, tau_ff = 0.0, d[U_HOLD] - enc, d[HOLD], 0.0
+    w_ref = w_ff + kp * error
+    if w_ref > max_speed:
+        w_ref = max_speed
+    elif w_ref < -max_speed:
+        w_ref = -max_speed
+    e = w_ref - w_est
+    i_ref = (kv * e + d[INTEG] + tau_ff) * nkt_inv
+    if i_ref > limit:
+        i_ref, d[LIMITED] = limit, 1.0
+    elif i_ref < -limit:
+        i_ref, d[LIMITED] = -limit, 1.0
+    else:
+        d[LIMITED] = 0.0
+        d[INTEG] += ki_h * e
+    i0 = d[I]
+    v = ke_n * w_est + deadbeat * (i_ref - decay * i0)
+    bus = d[BUS]
+    if v > bus:
+        v = bus
+    elif v < -bus:
+        v = -bus
+    i1, area, area2 = current_step(i0, v, u_dot, ke_n, inv_r, h_over_l, decay, h, c_area,
+                                   c_area2)
+    d[I], d[VOLTAGE] = i1, v
+    d[E_ELEC] += v * area
+    d[E_COPPER] += r * area2
+    tau_em = nkt * area * inv_h
+    d[TAU_EM] = tau_em
+    loss = (one_minus_eta * abs(tau_em) + loss_n) * sign + visc_n2 * u_dot
+    d[LOSS] = loss
+    return tau_em - loss
+
+
+def _mechanism_step(s, m, c, abl, tau1, tau2):
+    """``Plant._mechanism_step`` (rigid belt) for mechanism m with constants row c."""
+    h, half, two_jr, n2, nm1, n, wmm, rot = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]
+    kin, i, j = KIN + 6 * m, 2 * m, 2 * m + 1
+    ja, jp, haa, hap, hpp = s[kin + 1], s[kin + 2], s[kin + 3], s[kin + 4], s[kin + 5]
+    i11, i12, i22 = s[CONF + 3 * m], s[CONF + 3 * m + 1], s[CONF + 3 * m + 2]
+    q_theta = s[Q_THETA + m]
+    p0, p1, v0, v1 = s[P + i], s[P + j], s[V + i], s[V + j]
+    f0 = tau1 * (1.0 - ja) + tau2 * (1.0 + ja) + q_theta * ja
+    f1 = (tau2 - tau1) * (1.0 + jp) + q_theta * jp
+    ph0, ph1 = p0, p1
+    kin0 = (s[kin], ja, jp, haa, hap, hpp)
+    for _ in range(2):
+        ph0, ph1 = half_kick(p0, p1, v0, v1, f0, f1, half, kin0, rot, nm1, n, wmm)
+        v0, v1 = i11 * ph0 + i12 * ph1, i12 * ph0 + i22 * ph1
+    d0, d1 = h * v0, h * v1
+    b11, b12, b22 = mass_inverse(two_jr, n2, nm1, n, wmm, ja + haa * d0 + hap * d1,
+                                 jp + hap * d0 + hpp * d1)
+    alpha = s[Q + i] + half * (v0 + b11 * ph0 + b12 * ph1)
+    phi = s[Q + j] + half * (v1 + b12 * ph0 + b22 * ph1)
+    k1 = theta_derivatives(abl[0], abl[1], abl[2], alpha, phi)
+    theta, ja, jp, haa, hap, hpp = k1
+    i11, i12, i22 = mass_inverse(two_jr, n2, nm1, n, wmm, ja, jp)
+    v0, v1 = i11 * ph0 + i12 * ph1, i12 * ph0 + i22 * ph1
+    p0, p1 = half_kick(ph0, ph1, v0, v1, f0, f1, half, k1, rot, nm1, n, wmm)
+    v0, v1 = i11 * p0 + i12 * p1, i12 * p0 + i22 * p1
+    s[Q + i], s[Q + j], s[P + i], s[P + j], s[V + i], s[V + j] = alpha, phi, p0, p1, v0, v1
+    for c_k in range(6):
+        s[kin + c_k] = k1[c_k]
+    s[CONF + 3 * m], s[CONF + 3 * m + 1], s[CONF + 3 * m + 2] = i11, i12, i22
+    td = ja * v0 + jp * v1
+    s[THETA_DOT + m] = td
+    half_u = theta + phi
+    s[U + i], s[U + j] = alpha - HALF_PI - half_u, alpha - HALF_PI + half_u
+    s[U_DOT + i], s[U_DOT + j] = v0 - td - v1, v0 + td + v1
+
+
+def _advance_steps(n, steps, s, ds, dk, mc, abl):
+    """n physics steps from step count ``steps`` (``Plant.step``'s bookkeeping included)."""
+    h = mc[0, 0]
+    tau = [0.0, 0.0, 0.0, 0.0]
+    for step in range(steps, steps + n):
+        t = step * h
+        for k in range(4):
+            tau[k] = _drive_step(ds[k], dk[k], s[U + k], s[U_DOT + k], t)
+        theta_f, theta_r = s[KIN], s[KIN + 6]
+        u0, u1, u2, u3 = s[U], s[U + 1], s[U + 2], s[U + 3]
+        _mechanism_step(s, 0, mc[0], abl, tau[0], tau[1])
+        _mechanism_step(s, 1, mc[1], abl, tau[2], tau[3])
+        s[E_FRICTION] += (ds[0, LOSS] * (s[U] - u0) + ds[1, LOSS] * (s[U + 1] - u1)
+                          + ds[2, LOSS] * (s[U + 2] - u2) + ds[3, LOSS] * (s[U + 3] - u3))
+        s[E_AERO] -= s[Q_THETA] * (s[KIN] - theta_f) + s[Q_THETA + 1] * (s[KIN + 6] - theta_r)
+
+
+if numba is not None:
+    _jit = numba.njit(cache=True, nogil=True)
+    current_step = _jit(current_step)
+    _drive_step = _jit(_drive_step)
+    theta_derivatives = _jit(theta_derivatives)
+    mass_inverse = _jit(mass_inverse)
+    half_kick = _jit(half_kick)
+    _mechanism_step = _jit(_mechanism_step)
+    advance_steps = _jit(_advance_steps)
+else:
+    advance_steps = None
