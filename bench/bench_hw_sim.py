@@ -5,15 +5,17 @@ same run (a shared 2-core machine makes absolute numbers soft):
 
 - plant alone at 10 kHz physics (10 substeps per 1 kHz tick, drives armed, crank
   setpoints precomputed): simulated seconds per wall second (target ≥ 20×), beside
-  one bare ``theta_derivatives`` evaluation per physics step (the floor of any
-  exact mechanism model in CPython); then a profile of where the step's time goes;
+  one bare ``theta_derivatives`` evaluation per physics step in CPython and beside the
+  same plant interpreted (``PlantParams(compiled=False)``); then a profile of where
+  the step's time goes;
 - lockstep: ``HwSimNode`` with a stub controller answering each /joint_states with
   the command stamped for that tick, both on one EventsExecutor in one process:
   ticks per wall second and real-time factor, beside a bare rclpy JointState
   ping-pong between two nodes on the same kind of executor;
 - the closed loop with robur_control's generator and controller, when importable
-  (target RTF ≥ 5×), then where its wall time per tick goes, component by component
-  (each node's callbacks and publishes, the plant, the rest: executor, DDS delivery,
+  (target RTF ≥ 5×), beside its message skeleton (``skeleton_rate``: the floor of the
+  middleware), then where its wall time per tick goes, component by component (each
+  node's callbacks and publishes, the plant, the rest: executor, DDS delivery,
   deserialisation), from a second, instrumented run.
 """
 import cProfile
@@ -43,8 +45,8 @@ PHI_F = float(G.phase_for_amplitude(math.radians(17.5)))
 PHI_R = float(G.phase_for_amplitude(math.radians(3.75)))
 
 
-def plant_run(seconds, profile=None):
-    plant = Plant(PlantParams(), phi=(PHI_F, PHI_R))
+def plant_run(seconds, profile=None, compiled=True):
+    plant = Plant(PlantParams(compiled=compiled), phi=(PHI_F, PHI_R))
     sup = Supervisor(plant)
     sup.arm(True, 0.0)
     command = CrankCommand(G, 4.0, PHI_F, PHI_R)
@@ -337,6 +339,7 @@ def closed_loop_breakdown():
 def main():
     print(f'bench_hw_sim on {machine()}')
     plant = max(plant_run(PLANT_SECONDS) for _ in range(2))
+    interpreted = plant_run(PLANT_SECONDS / 4, compiled=False)
     floor = kinematics_floor(PLANT_SECONDS)
     lock, timeouts = lockstep_rate()
     ping = pingpong_rate()
@@ -346,7 +349,10 @@ def main():
     rows = [
         ('plant alone, 10 kHz physics: sim s / wall s', f'{plant:.1f}x',
          'θ,J,H evaluation only, 1 per step', f'{floor:.1f}x', f'{plant / floor:.2f}', '>= 20x'),
-        ('plant: wall µs per physics step', f'{per_step:.1f}', '', '', '', ''),
+        ('plant alone, compiled kernel against interpreted', f'{plant:.1f}x',
+         'the same plant interpreted', f'{interpreted:.1f}x', f'{plant / interpreted:.1f}', ''),
+        ('plant: wall µs per physics step', f'{per_step:.1f}', 'interpreted',
+         f'{1e6 / (interpreted * 10000):.1f}', '', ''),
         ('lockstep hw_sim + stub controller: ticks/s', f'{lock:.0f}',
          'bare ping-pong round trips/s', f'{ping:.0f}', f'{lock / ping:.2f}', ''),
         ('lockstep real-time factor (1 kHz ticks)', f'{lock / 1000:.2f}x', 'plant alone',
