@@ -22,9 +22,9 @@ HEADER = (f'{"regime":10} {"f Hz":>4} | {"DI rms°":>7} {"peak°":>6} | {"SINC r
 # What the default drives cannot fly within their ratings (robur_hw_sim.drive defaults: 14.8 V
 # bus, Ke = 11.9 mN·m/A, gear 25, 8 A): 16-20 m/s at 5 Hz needs 2πf(1 + max|Jα|) = 45.6 rad/s
 # at the joint, beyond the 42.9 rad/s the drives deliver at rated current (the generator
-# refuses it); at 4 Hz it is tracked, but motor 1 draws more than the 30 W rating.
+# refuses it). Every other case flies within the ratings, 16-20 m/s at 4 Hz too (25 W on motor 1
+# with the incidence nose-down on the downstroke; the opposite phase drew 33 W).
 BEYOND_DRIVES = {('16-20 m/s', 5.0)}
-OVER_RATING = {('16-20 m/s', 4.0)}
 TABLE = 'closed-loop tracking, Table 1 presets (after the start blend and one beat)'
 
 
@@ -71,7 +71,7 @@ def case(regime, frequency):
 
 
 ALL = [(r, f) for r in table1.REGIMES for f in table1.FREQUENCY_RANGE[:1] + (4.0, 5.0)]
-CASES = [case(r, f) for r, f in ALL if (r.name, f) not in BEYOND_DRIVES | OVER_RATING]
+CASES = [case(r, f) for r, f in ALL if (r.name, f) not in BEYOND_DRIVES]
 
 
 def fly_preset(ros_context, report_row, regime, frequency):
@@ -87,29 +87,6 @@ def fly_preset(ros_context, report_row, regime, frequency):
 @pytest.mark.parametrize('regime, frequency', CASES)
 def test_tracks_every_table1_regime(ros_context, report_row, regime, frequency):
     check_ratings(fly_preset(ros_context, report_row, regime, frequency))
-
-
-@pytest.mark.parametrize('regime, frequency', [case(r, f) for r, f in ALL
-                                               if (r.name, f) in OVER_RATING])
-def test_over_the_power_rating_is_tracked_and_reported(ros_context, report_row, regime,
-                                                       frequency):
-    """16-20 m/s at 4 Hz: tracked within the bound, drives within their limits, but motor 1
-    draws more than the 30 W rating, and /drives/status says so (beat-mean electrical power).
-
-    Why it does not fit: the drives run at their back-EMF speed (~49 rad/s at the joint
-    measured against 49.7 no-load) and at the 8 A current limit around mid-stroke, where the
-    R·i² loss (1 Ω) dominates the electrical power; the ideal crank (sizing: 25 W) assumes
-    drives that follow exactly. The front pair is loaded unequally (~33 W and ~20 W beat-mean
-    on motors 1 and 2). The controller's choices do not change it:
-    phi_weight 1-30, k_phi 5-50, k_alpha 0-30, k_theta 10-40, k_model 100-200 all give
-    32-33 W on motor 1 where they track (those that lose the crank phase draw 52 W).
-    """
-    f = fly_preset(ros_context, report_row, regime, frequency)
-    from robur_hw_sim.drive import DriveParams
-    drive = DriveParams()
-    assert f['speed'] <= drive.max_speed and f['current'] <= drive.current_limit * 1.01, f
-    assert f['faults'] == [], f
-    assert f['power_mean'] > RATED_POWER, f  # reported over the rating: move it to CASES
 
 
 @pytest.mark.parametrize('regime, frequency', [case(r, f) for r, f in ALL

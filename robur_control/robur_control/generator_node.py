@@ -45,8 +45,8 @@ _RUNTIME = [
     ('dihedral_offset_deg', 0.0, 'dihedral mean angle (degrees)', (-90.0, 90.0)),
     ('shoulder_incidence_offset_deg', 0.0, 'shoulder incidence mean angle (degrees)',
      (-90.0, 90.0)),
-    ('incidence_phase_lag_deg', 90.0, 'phase of the incidence behind the dihedral (degrees)',
-     (-360.0, 360.0)),
+    ('incidence_phase_lead_deg', 90.0, 'phase of the incidence ahead of the dihedral (degrees); '
+     '90: nose-down on the downstroke, nose-up on the upstroke, as birds fly', (-360.0, 360.0)),
     ('fourier_dihedral_cos_deg', [0.0, 0.0], 'fourier: dihedral cos coefficients, harmonic 1..K '
      '(degrees; mean = dihedral_offset_deg)', None),
     ('fourier_dihedral_sin_deg', [20.0, 3.0], 'fourier: dihedral sin coefficients (degrees)', None),

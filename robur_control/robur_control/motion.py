@@ -30,7 +30,7 @@ def target_from(p, t0, geometry):
     kind = p['waveform']
     offsets = (p['dihedral_offset_deg'] * DEG, p['shoulder_incidence_offset_deg'] * DEG)
     amplitudes = (p['dihedral_amplitude_deg'] * DEG, p['shoulder_incidence_amplitude_deg'] * DEG)
-    lags = (0.0, p['incidence_phase_lag_deg'] * DEG)
+    lags = (0.0, -p['incidence_phase_lead_deg'] * DEG)
     if kind == 'quasi_sinusoid':
         shape = QuasiSinusoidShape(geometry, amplitudes, offsets, lags,
                                    (1.0, abs(p['incidence_gear_ratio'])))

@@ -209,10 +209,14 @@ class Tracker:
         """Armed now: laws and reference restart from the measured (α, ϕ, α̇, ϕ̇)."""
         states = [(alpha, phi) + rate for (_, phi, alpha), rate in zip(measured, rates)]
         dt = self.dt
-        for law, (alpha, phi, alpha_dot, phi_dot) in zip(self.laws, states):
+        sent = self.last.commands if self.last is not None else [None] * len(self.laws)
+        for law, (alpha, phi, alpha_dot, phi_dot), command in zip(self.laws, states, sent):
             # One tick back, so this tick's command is the measured configuration (what
             # ``follow`` sent, and where the drives are, a tick behind their setpoint, in flight).
             law.reset(alpha - alpha_dot * dt, phi - phi_dot * dt, alpha_dot, phi_dot)
+            if command is not None:
+                # The acceleration limit bounds the change from the speeds last commanded.
+                law.u_dot = (command.u1_dot, command.u2_dot)
         tau = 1.0 / max(self.law_config.k_phi, 1.0)
         self.hold = Coast(self.g, t, states, tau,
                           self.laws[0].phi_limit)

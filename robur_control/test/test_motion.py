@@ -10,7 +10,7 @@ from robur_control.waveforms import Manoeuvre
 
 BASE = dict(waveform='sinusoid', frequency=4.0, dihedral_amplitude_deg=20.0,
             shoulder_incidence_amplitude_deg=5.0, dihedral_offset_deg=0.0,
-            shoulder_incidence_offset_deg=0.0, incidence_phase_lag_deg=90.0,
+            shoulder_incidence_offset_deg=0.0, incidence_phase_lead_deg=90.0,
             fourier_dihedral_cos_deg=[0.0], fourier_dihedral_sin_deg=[20.0],
             fourier_incidence_cos_deg=[5.0], fourier_incidence_sin_deg=[0.0],
             spline_phases=[0.0, 0.3, 0.5, 0.8], spline_dihedral_deg=[0.0, 20.0, 0.0, -20.0],
@@ -67,3 +67,16 @@ def test_refusals_say_why():
 def test_quasi_sinusoid_beyond_reach_is_refused_with_the_reason():
     with pytest.raises(ValueError, match='beyond reach'):
         target_from(dict(BASE, waveform='quasi_sinusoid', dihedral_amplitude_deg=40.0), 0.0, G)
+
+
+@pytest.mark.parametrize('kind', ['quasi_sinusoid', 'sinusoid'])
+def test_default_incidence_pitches_nose_down_on_the_downstroke(kind):
+    """incidence_phase_lead_deg = 90: least incidence where the dihedral falls fastest."""
+    shape, _ = target_from(dict(BASE, waveform=kind), 0.0, G)
+    dihedral, incidence = shape(np.linspace(0.0, 1.0, 720, endpoint=False))[0]
+    rate = np.gradient(dihedral)
+    amplitude = math.radians(BASE['shoulder_incidence_amplitude_deg'])
+    assert incidence[np.argmin(rate)] < -0.8 * amplitude      # mid-downstroke: nose down
+    assert incidence[np.argmax(rate)] > 0.8 * amplitude       # mid-upstroke: nose up
+    shape, _ = target_from(dict(BASE, waveform=kind, incidence_phase_lead_deg=-90.0), 0.0, G)
+    assert shape(np.linspace(0.0, 1.0, 720, endpoint=False))[0][1][np.argmin(rate)] > 0.0

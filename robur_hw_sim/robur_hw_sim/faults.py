@@ -205,9 +205,13 @@ class Supervisor:
                 self._trip(k, Fault.OVER_TEMPERATURE)
             elif drive.missed >= p.encoder_missed:
                 self._trip(k, Fault.ENCODER)
-            elif self._held(self._limited_since, k, drive.limited, t, p.overcurrent_time):
+            # A holding drive is bounded on purpose (hold_current): a load beyond it back-drives
+            # the linkage to where it carries the load itself, and the thermal trip still holds.
+            elif self._held(self._limited_since, k, drive.limited and drive.mode == ACTIVE, t,
+                            p.overcurrent_time):
                 self._trip(k, Fault.OVER_CURRENT)
-            elif self._held(self._lagging_since, k, self._lagging(drive, t), t, p.stuck_time):
+            elif self._held(self._lagging_since, k, drive.mode == ACTIVE and self._lagging(drive, t),
+                            t, p.stuck_time):
                 self._trip(k, Fault.STUCK)
 
     @staticmethod

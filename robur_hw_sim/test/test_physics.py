@@ -230,6 +230,21 @@ def test_lossless_drives_put_their_electrical_energy_into_motion():
     assert abs(lossless_plant.energy_residual()) < 0.01 * lossless_plant.kinetic_energy
 
 
+def test_nose_down_on_the_downstroke_costs_less_power_at_the_same_lift():
+    """The generator's default incidence lead of 90°, against the opposite phase."""
+    amplitude, incidence = math.radians(25.0), math.radians(5.0)
+    power = {}
+    for lead in (0.5 * math.pi, -0.5 * math.pi):
+        params = AeroParams(flight_speed=11.0)
+        beta0 = trim_mean_pitch(params, amplitude, 4.0, incidence_amplitude=incidence,
+                                incidence_lead=lead)
+        beat = cycle_average(WingAero(replace(params, mean_pitch=beta0)), amplitude, 4.0,
+                             incidence_amplitude=incidence, incidence_lead=lead)
+        assert beat['lift'] == pytest.approx(0.5 * 9.81, rel=1e-3)
+        power[lead] = beat['power']
+    assert power[0.5 * math.pi] < 0.9 * power[-0.5 * math.pi]
+
+
 def test_rectangular_planform_is_closest_to_design_estimate():
     amplitude = math.radians(25.0)
     params = AeroParams(planform='rectangular')

@@ -6,7 +6,7 @@ from robur_kinematics import table1
 
 from robur_hw_sim.drive import DriveParams
 from robur_hw_sim.plant import PlantParams
-from robur_hw_sim.sizing import direct_drive_energy, format_table, run_case
+from robur_hw_sim.sizing import RATED_POWER, direct_drive_energy, format_table, run_case
 
 
 def test_one_case_is_consistent():
@@ -23,6 +23,16 @@ def test_one_case_is_consistent():
     assert row['crank_energy_per_beat_no_regen'] >= row['crank_energy_per_beat']
     assert row['w_per_kg'] == pytest.approx(row['total_electrical'] / 0.5)
     assert 'energy per wing beat' in format_table([row])
+
+
+def test_a_motor_over_its_rating_is_flagged_and_shown():
+    """16-20 m/s at 5 Hz: one motor beyond the 30 W rating; 10-12 m/s at 4 Hz: none."""
+    over = run_case(table1.REGIMES[2], 5.0)
+    assert max(over['electrical_power']) > RATED_POWER
+    assert over['over_rating'] == [p > RATED_POWER for p in over['electrical_power']]
+    assert '>30W!' in format_table([over])
+    within = run_case(table1.REGIMES[1], 4.0)
+    assert not any(within['over_rating']) and '>30W!' not in format_table([within])
 
 
 def test_direct_drive_of_pure_inertia_without_losses_costs_nothing_with_regeneration():

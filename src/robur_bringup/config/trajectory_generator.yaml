@@ -24,7 +24,7 @@ trajectory_generator:
     shoulder_incidence_amplitude_deg: 5.0
     dihedral_offset_deg: 0.0
     shoulder_incidence_offset_deg: 0.0
-    incidence_phase_lag_deg: 90.0
+    incidence_phase_lead_deg: 90.0  # incidence ahead of the dihedral: nose-down on the downstroke
     fourier_dihedral_cos_deg: [0.0, 0.0]
     fourier_dihedral_sin_deg: [20.0, 3.0]
     fourier_incidence_cos_deg: [5.0, 0.0]
