@@ -222,6 +222,31 @@ def test_paper_against_redundant_law(ros_context, report_row):
     assert redundant['di_rms'] < BOUND_DEG and redundant['sinc_rms'] < BOUND_DEG
 
 
+def test_the_default_branch_of_phi_draws_less_power_than_the_other(ros_context, report_row):
+    """phi_branch: positive (the default) against negative, 10-12 m/s preset at 4 Hz: the same
+    θ(t) within the bound, ϕ on the configured side in both mechanisms, less power on ϕ > 0."""
+    generator, hw_sim = regime_parameters(table1.REGIMES[1], table1.PRESET_FREQUENCY)
+    out = {}
+    for branch, controller in (('positive', None), ('negative', {'phi_branch': 'negative'})):
+        log, start, _, _ = fly(ros_context, generator, hw_sim, controller=controller)
+        f = figures(log, start)
+        _, drives = log.drives(start)
+        f['total'] = float(drives['electrical_power'].mean(axis=0).sum())
+        f['phi'] = np.array([[m.front.phi, m.rear.phi] for m in log.wing_states
+                             if m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 >= start])
+        out[branch] = f
+        report_row('branch of ϕ, 10-12 m/s preset at 4 Hz',
+                   f'{"phi_branch":10} | {"DI rms°":>7} {"SINC rms°":>9} | {"ϕ front°":>9} '
+                   f'{"ϕ rear°":>8} | {"total W":>7}',
+                   f'{branch:10} | {f["di_rms"]:7.3f} {f["sinc_rms"]:9.3f} | '
+                   f'{np.degrees(f["phi"][:, 0].mean()):9.2f} {np.degrees(f["phi"][:, 1].mean()):8.2f}'
+                   f' | {f["total"]:7.1f}')
+        assert f['di_rms'] < BOUND_DEG and f['sinc_rms'] < BOUND_DEG, f
+        assert f['faults'] == [], f
+    assert (out['positive']['phi'] > 0.0).all() and (out['negative']['phi'] < 0.0).all()
+    assert out['positive']['total'] < 0.8 * out['negative']['total'], out
+
+
 def test_recorded_run_reads_back_with_the_same_figures(ros_context, tmp_path, report_row):
     regime = table1.REGIMES[1]
     generator, hw_sim = regime_parameters(regime, table1.PRESET_FREQUENCY)

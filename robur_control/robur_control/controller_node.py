@@ -69,8 +69,11 @@ _SPECS = [
      (0.001, 100.0), True),
     ('lockstep_timeout', 0.5, 'wall time (s) a tick waits for its joint state under sim time',
      (0.001, 100.0), True),
+    ('phi_branch', 'positive', 'branch of ϕ to fly: positive | negative (the same θ(t), the '
+     'motors loaded differently) | keep (stay on the branch ϕ is on at arming)', None, True),
     ('state_publish_divider', 1, 'publish /wing/state every N ticks', (1, 100000), True),
 ]
+PHI_BRANCHES = {'positive': 1.0, 'negative': -1.0, 'keep': 0.0}
 _DIAG_PERIOD = 1.0
 _CATCH_UP = 10  # ticks a late real-time timer may make up
 TELEMETRY_DEPTH = 1000  # samples of history on the 1 kHz writers (1 s)
@@ -128,6 +131,7 @@ class ControllerNode(Node):
         except ValueError as error:
             raise StartupError(f'geometry.a/geometry.b/geometry.L: {error}') from None
         for name, allowed in (('mode', MODES), ('measurement', MEASUREMENTS),
+                              ('phi_branch', tuple(PHI_BRANCHES)),
                               ('incidence_gear_mode', ('direct', 'differential'))):
             if p[name] not in allowed:
                 raise StartupError(f'{name}: must be one of {allowed}, got {p[name]!r}')
@@ -140,7 +144,8 @@ class ControllerNode(Node):
                       singular_threshold=p['singular_threshold'],
                       max_error=math.radians(p['max_error_deg']),
                       max_phi=math.radians(p['max_phi_deg']),
-                      max_motor_speed=p['max_motor_speed'], max_motor_accel=p['max_motor_accel'])
+                      max_motor_speed=p['max_motor_speed'], max_motor_accel=p['max_motor_accel'],
+                      phi_branch=PHI_BRANCHES[p['phi_branch']])
         try:
             law_config = LawConfig(**fields).check()
         except ValueError as error:

@@ -66,6 +66,7 @@ class LawConfig:
     max_phi: float = 1.3            # rad, |ϕ| kept below (and below the geometry's ϕmax)
     max_motor_speed: float = 80.0   # rad/s, |u̇| limit at the joint
     max_motor_accel: float = 5000.0  # rad/s², |ü| limit at the joint
+    phi_branch: float = 0.0         # +1 / −1: fly ϕ > 0 / ϕ < 0; 0: stay on the branch ϕ is on
 
     def check(self):
         """Raise ValueError naming the first invalid field."""
@@ -79,6 +80,8 @@ class LawConfig:
                 raise ValueError(f'{name} must be finite and ≥ 0, got {value!r}')
             if value == 0.0 and name not in ('k_theta', 'k_model', 'k_phi', 'k_alpha'):
                 raise ValueError(f'{name} must be > 0, got {value!r}')
+        if self.phi_branch not in (-1.0, 0.0, 1.0):
+            raise ValueError(f'phi_branch must be -1, 0 or 1, got {self.phi_branch!r}')
         if (self.k_theta + self.k_model) * self.period >= 2.0:
             raise ValueError(f'(k_theta + k_model)·period must be < 2 for a stable discrete '
                              f'loop, got {(self.k_theta + self.k_model) * self.period:g}')
@@ -112,15 +115,16 @@ class MechanismLaw:
         error = min(max(theta_star - theta_measured, -c.max_error), c.max_error)
         theta_dot_c = (c.k_theta * error + c.k_model * (theta_star - self.theta)
                        + (theta_star_next - theta_star) / dt)
-        # ±ϕd give the same stroke, in opposite phase to α: pull toward the branch ϕ is on,
-        # never through ϕ = 0 (zero amplitude, where the row [Jα, Jϕ] vanishes).
-        phi_dot_0 = c.k_phi * (math.copysign(phi_desired, self.phi) - phi_measured)
+        # ±ϕd give the same stroke, in opposite phase to α: pull toward the configured branch,
+        # or stay on the one ϕ is on (never through ϕ = 0, zero amplitude).
+        branch = c.phi_branch or math.copysign(1.0, self.phi)
+        phi_dot_0 = c.k_phi * (branch * phi_desired - phi_measured)
         singular = abs(j_alpha) < c.singular_threshold
         if c.mode == 'redundant':
             alpha_dot_0 = TWO_PI * frequency
             if stroke_phase is not None:
                 # θ ≈ −(b/a) sin ϕ sin α: θ* ≈ mid + A sin ψ wants α = ψ + π (ϕ > 0) or ψ.
-                target = stroke_phase + (math.pi if self.phi >= 0.0 else 0.0)
+                target = stroke_phase + (math.pi if branch > 0.0 else 0.0)
                 alpha_dot_0 += c.k_alpha * math.remainder(target - self.alpha, TWO_PI)
             residual = theta_dot_c - j_alpha * alpha_dot_0 - j_phi * phi_dot_0
             gain = residual / (j_alpha * j_alpha + j_phi * j_phi / c.phi_weight

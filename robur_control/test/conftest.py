@@ -39,7 +39,7 @@ def run(geometry, waveform, seconds, config=LawConfig(), start=None):
     law = MechanismLaw(geometry, config, alpha, phi)
     theta_m, phi_m = float(geometry.theta(alpha, phi)), phi
     out = {k: np.empty(n) for k in ('error', 'alpha_dot', 'phi_dot', 'u1_dot', 'u2_dot', 'alpha',
-                                     'j_alpha')}
+                                     'phi', 'j_alpha')}
     out['saturated'] = np.zeros(n, dtype=bool)
     for k in range(n):
         cmd = law.step(theta_star[k], theta_star[k + 1], phi_d, frequency, theta_m, phi_m,

@@ -141,8 +141,23 @@ def test_motor_positions_follow_the_kinematics():
     assert cmd.theta == pytest.approx(DEFAULT_GEOMETRY.theta(cmd.alpha, cmd.phi), abs=1e-12)
 
 
+@pytest.mark.parametrize('branch, sign', [(1.0, 1.0), (-1.0, -1.0), (0.0, -1.0)])
+def test_the_configured_branch_of_phi_is_flown_from_a_start_on_the_other(plant, branch, sign):
+    """From rest just below ϕ = 0 (where disarmed drives leave it): +1 crosses to ϕ > 0 and locks
+    the crank half a turn over; −1 and 0 (keep) stay on ϕ < 0. The same θ(t) either way."""
+    amplitude = math.radians(17.5)
+    wave = Periodic(QuasiSinusoidShape(DEFAULT_GEOMETRY, (amplitude, 0.0)), PhaseClock(F))
+    result = plant.run(DEFAULT_GEOMETRY, wave, 6 * BEAT, LawConfig(phi_branch=branch),
+                       start=(math.pi, -0.05))
+    steady = result['t'] > 4 * BEAT
+    phi_d = float(DEFAULT_GEOMETRY.phase_for_amplitude(amplitude))
+    assert result['phi'][steady] == pytest.approx(sign * phi_d, abs=1e-3)
+    assert plant.rms_deg(result['error'][steady]) < 0.01
+
+
 @pytest.mark.parametrize('field, value', [('mode', 'literal'), ('k_theta', -1.0),
-                                          ('period', float('nan')), ('k_theta', 5000.0)])
+                                          ('period', float('nan')), ('k_theta', 5000.0),
+                                          ('phi_branch', 0.5)])
 def test_invalid_config_names_the_field(field, value):
     with pytest.raises(ValueError, match=field if field != 'k_theta' or value < 0 else 'k_theta'):
         LawConfig(**{field: value}).check()

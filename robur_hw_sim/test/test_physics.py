@@ -242,7 +242,7 @@ def test_nose_down_on_the_downstroke_costs_less_power_at_the_same_lift():
                              incidence_amplitude=incidence, incidence_lead=lead)
         assert beat['lift'] == pytest.approx(0.5 * 9.81, rel=1e-3)
         power[lead] = beat['power']
-    assert power[0.5 * math.pi] < 0.9 * power[-0.5 * math.pi]
+    assert power[0.5 * math.pi] < 0.7 * power[-0.5 * math.pi]       # measured: 1 / 1.72
 
 
 def test_rectangular_planform_is_closest_to_design_estimate():

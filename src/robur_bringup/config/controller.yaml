@@ -26,6 +26,8 @@ controller:
     damping: 0.001
     singular_threshold: 0.02    # paper mode: |Jα| floor
     max_error_deg: 5.0
+    phi_branch: positive        # positive | negative | keep: the same θ(t); ϕ > 0 loads the
+                                # motors least here (ideal crank, 4 Hz: 14.2 W against 19.4 W)
     trajectory_timeout: 0.2     # s without a valid trajectory before resting
     rest_dihedral_deg: 0.0
     rest_shoulder_incidence_deg: 0.0
