@@ -253,12 +253,14 @@ def skeleton_rate():
     messages built once: the simulator answers each /motor_commands with /joint_states
     (6 joints) and /clock (and /drives/status every 10 ticks), the sim-time controller
     answers each /joint_states with /motor_commands and /wing/state, the sim-time generator
-    publishes a 101-point /wing/trajectory window at 20 Hz. Ticks per wall second / 1000 is
+    publishes a 101-point /wing/trajectory window at 20 Hz; both sim-time nodes watch every
+    /clock update as the real ones do (``robur_control.node_clock``). Ticks per wall second / 1000 is
     the real-time factor any Python implementation of this node graph is held under.
     """
     from rclpy.parameter import Parameter
     from builtin_interfaces.msg import Duration
     from robur_control.messages import motor_command
+    from robur_control.node_clock import NodeClockPeriodic, on_every_clock_update
     from robur_msgs.msg import DrivesStatus, DriveStatus, MechanismState, WingState
     from rosgraph_msgs.msg import Clock
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -304,7 +306,10 @@ def skeleton_rate():
     ctl.create_subscription(JointState, '/joint_states', control, 10)
     ctl.create_subscription(JointTrajectory, '/wing/trajectory', lambda _: None, 10)
     ctl.create_subscription(DrivesStatus, '/drives/status', lambda _: None, 10)
-    gen.create_timer(0.05, lambda: pubs['window'].publish(window))
+    # The nodes' own clock machinery: a callback on every /clock update in each sim-time node
+    # (kept alive by this name until the run ends).
+    clock_hooks = [NodeClockPeriodic(gen, 0.05, lambda: pubs['window'].publish(window), True),
+                   on_every_clock_update(ctl, lambda: ctl.get_clock().now())]
     for n in (sim, ctl, gen):
         executor.add_node(n)
     spin_until(executor, lambda: ctl.count_subscribers('/motor_commands') > 0, 5.0)
@@ -315,6 +320,7 @@ def skeleton_rate():
     ticks = state['tick'] - k0
     wall = time.perf_counter_ns() - t0
     executor.shutdown(timeout_sec=1.0)
+    clock_hooks.clear()
     for n in (sim, ctl, gen):
         n.destroy_node()
     context.try_shutdown()

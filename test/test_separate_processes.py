@@ -1,12 +1,13 @@
 """The nodes as users start them with ``ros2 run``: three processes, the default parameter files,
-lockstep sim time across processes, armed through /hw_sim/arm, stopped with SIGINT."""
+lockstep sim time across processes, armed through /hw_sim/arm, a stack dump on SIGUSR1 in flight,
+stopped with SIGINT."""
 import pathlib
 import signal
 import subprocess
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from robur_testing import spin_until
+from robur_testing import spin_for, spin_until
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
@@ -58,6 +59,10 @@ def test_three_processes_fly_in_lockstep_and_stop_cleanly(node_factory, events_e
         steps = {round(b - a, 6) for a, b in zip(recent, recent[1:])}
         assert steps <= {0.0, 0.001}, steps
         assert all(p.poll() is None for p in processes), 'a node died'
+        for p in processes:
+            p.send_signal(signal.SIGUSR1)          # a stack dump, and the node flies on
+        spin_for(events_executor, 0.5)
+        assert all(p.poll() is None for p in processes), 'a node died of SIGUSR1'
     finally:
         for p in processes:
             p.send_signal(signal.SIGINT)
@@ -67,7 +72,10 @@ def test_three_processes_fly_in_lockstep_and_stop_cleanly(node_factory, events_e
             try:
                 outputs.append(p.communicate(timeout=max(0.1, deadline - time.monotonic()))[0])
             except subprocess.TimeoutExpired:
+                p.send_signal(signal.SIGUSR1)      # the node prints its threads' stacks
+                time.sleep(1.0)
                 p.kill()
                 outputs.append(p.communicate()[0] + '\n[did not stop within 15 s of SIGINT]')
     for (package, executable), p, out in zip(NODES, processes, outputs):
         assert p.returncode == 0, f'{executable} exited {p.returncode}:\n{out}'
+        assert 'most recent call first' in out, out

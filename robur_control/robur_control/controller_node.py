@@ -28,8 +28,7 @@ import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.clock import Clock, ClockType, JumpThreshold
-from rclpy.duration import Duration
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from robur_msgs.msg import DrivesStatus, MechanismState, WingState
 from sensor_msgs.msg import JointState
@@ -39,6 +38,7 @@ from robur_kinematics import DEFAULT_GEOMETRY, Geometry
 from robur_control.law import MODES, LawConfig
 from robur_control.messages import (MOTORS, diagnostics, motor_command, stamp, stamp_ns,
                                     window_from_msg)
+from robur_control.node_clock import on_every_clock_update
 from robur_control.params import StartupError, declare, geometry_specs
 from robur_control.shell import run_node
 from robur_control.tracker import MEASUREMENTS, Measurement, Tracker, TrackerConfig
@@ -111,13 +111,11 @@ class ControllerNode(Node):
         self.create_subscription(JointState, '/joint_states', self._on_joint_states, 10)
         self.create_subscription(JointTrajectory, '/wing/trajectory', self._on_trajectory, 10)
         self.create_subscription(DrivesStatus, '/drives/status', self._on_drives, 10)
-        self.create_timer(self.p['control_period'], self._on_timer)
         if self.lockstep:
-            # A ROS-time timer on EventsExecutor can miss single 1 ms clock steps after a
-            # large jump; every /clock update also reaches this callback (no extra topic).
-            self.jump_handle = self.get_clock().create_jump_callback(
-                JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None,
-                              on_clock_change=False), post_callback=lambda _: self._on_timer())
+            # Every /clock update, not a ROS-time timer (robur_control.node_clock says why).
+            self.clock_handle = on_every_clock_update(self, self._on_timer)
+        else:
+            self.create_timer(self.p['control_period'], self._on_timer)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(min(_DIAG_PERIOD, 0.25 * self.p['lockstep_timeout']), self._on_wall,
                           clock=wall)

@@ -29,6 +29,7 @@ from robur_kinematics import DEFAULT_GEOMETRY, Geometry
 from robur_control.blend import change, settle
 from robur_control.messages import diagnostics, window_to_msg
 from robur_control.motion import KINDS, refusal, regime_parameters, target_from
+from robur_control.node_clock import NodeClockPeriodic
 from robur_control.params import StartupError, declare, geometry_specs
 from robur_control.shell import run_node
 from robur_control.window import NS, grid_start_ns, sample
@@ -106,7 +107,8 @@ class TrajectoryGeneratorNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.add_on_set_parameters_callback(self._on_set)
         self.create_service(SetFlightRegime, '~/set_flight_regime', self._on_regime)
-        self.create_timer(1.0 / self.p['refresh_rate'], self.publish_window)
+        self.refresh = NodeClockPeriodic(self, 1.0 / self.p['refresh_rate'], self.publish_window,
+                                         self.get_parameter('use_sim_time').value)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self._keepalive, clock=wall)
         self.publish_window()

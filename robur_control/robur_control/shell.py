@@ -1,4 +1,5 @@
 """main() of both nodes: rclpy init, one EventsExecutor, clean shutdown, exit 2 on bad input."""
+import faulthandler
 import signal
 import sys
 
@@ -23,6 +24,8 @@ def run_node(node_class, argv=None):
         stop = []
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: stop.append(True))
+        # SIGUSR1 prints every thread's Python stack to stderr: a look inside a hung node.
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
         try:
             # EventsExecutor.spin() of rclpy 7.1.6 ignores the signals and never returns
             # (and spins a core, as robur_hw_sim measured); spin_once in a loop does not.

@@ -17,6 +17,7 @@ the first command it does not advance and re-publishes state and clock at
 ``real_time_factor`` and stamps with wall time.
 """
 import math
+import faulthandler
 import signal
 import sys
 import time
@@ -467,6 +468,8 @@ def main(argv=None):
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.append(True))
+    # SIGUSR1 prints every thread's Python stack to stderr: a look inside a hung node.
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     try:
         # EventsExecutor.spin() of this rclpy (7.1.6) never runs timers and spins a core
         # (measured); spin_once in a loop does both right and lets the signal handlers

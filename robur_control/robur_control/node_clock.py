@@ -1,0 +1,48 @@
+"""Periodic callbacks on a node's clock without a ROS-time timer under sim time.
+
+On rclpy 7.1.6's EventsExecutor a timer on ROS time makes every /clock update expensive:
+its timers manager (a thread of its own) is woken for each time jump. Measured in
+``bench/bench_hw_sim.py``'s message skeleton: one such timer costs about 55 µs per 1 kHz
+tick (6.2× real time with it, 9.6× without), while a clock-jump callback, called in the
+executor's thread from the /clock subscription, costs about 25 µs less. Such timers can
+also miss single clock steps after a large jump. Under sim time these nodes therefore
+run their periodic work from a jump callback; on the wall clock, from a plain timer.
+"""
+from rclpy.clock import JumpThreshold
+from rclpy.duration import Duration
+
+_FORWARD = JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=None,
+                         on_clock_change=False)
+_ANY = JumpThreshold(min_forward=Duration(nanoseconds=1), min_backward=Duration(nanoseconds=-1),
+                     on_clock_change=True)
+
+
+def on_every_clock_update(node, callback, backward=False):
+    """Call ``callback()`` after each forward step of the node's (ROS) clock (and each backward
+    one with ``backward``); keep the returned handle alive."""
+    return node.get_clock().create_jump_callback(_ANY if backward else _FORWARD,
+                                                 post_callback=lambda _: callback())
+
+
+class NodeClockPeriodic:
+    """``callback()`` every ``period`` s of the node clock: a timer, or under sim time a jump
+    callback that fires once per update that reaches the next due time (missed periods are
+    skipped, as a timer does)."""
+
+    def __init__(self, node, period, callback, sim_time):
+        self.node, self.callback = node, callback
+        self.period_ns = round(period * 1e9)
+        self.due_ns = node.get_clock().now().nanoseconds + self.period_ns
+        if sim_time:
+            self.handle = on_every_clock_update(node, self._on_update, backward=True)
+        else:
+            self.handle = node.create_timer(period, callback)
+
+    def _on_update(self):
+        now = self.node.get_clock().now().nanoseconds
+        if now + self.period_ns < self.due_ns:      # the clock went back (a restarted sim)
+            self.due_ns = now + self.period_ns
+        if now < self.due_ns:
+            return
+        self.due_ns += self.period_ns * ((now - self.due_ns) // self.period_ns + 1)
+        self.callback()
