@@ -246,24 +246,28 @@ def closed_loop(acc=None):
     return ticks * 1e6 / wall if ticks else None, note, wall, ticks
 
 
-def skeleton_rate():
+def skeleton_rate(fields=False):
     """The closed loop's traffic with no computation: the floor of rclpy + Fast DDS here.
 
-    Three nodes on one EventsExecutor exchange what the real ones do per 1 kHz tick, with
-    messages built once: the simulator answers each /motor_commands with /joint_states
-    (6 joints) and /clock (and /drives/status every 10 ticks), the sim-time controller
-    answers each /joint_states with /motor_commands and /wing/state, the sim-time generator
-    publishes a 101-point /wing/trajectory window at 20 Hz; both sim-time nodes watch every
-    /clock update as the real ones do (``robur_control.node_clock``). Ticks per wall second / 1000 is
-    the real-time factor any Python implementation of this node graph is held under.
+    Three nodes on one EventsExecutor exchange what the real ones do per 1 kHz tick: the
+    simulator answers each /motor_commands with /joint_states (6 joints) and /clock (and
+    /drives/status every 10 ticks), the sim-time controller answers each /joint_states with
+    /motor_commands and /wing/state, the sim-time generator publishes a 101-point
+    /wing/trajectory window at 20 Hz; both sim-time nodes watch every /clock update as the
+    real ones do (``robur_control.node_clock``). Messages are built once; with ``fields``
+    each node also moves the field values a Python node must read and write (the incoming
+    positions and speeds, the outgoing arrays, the 34 /wing/state fields, the window built
+    by ``window_to_msg`` and read back by ``window_from_msg``). Ticks per wall second / 1000
+    is the real-time factor any Python implementation of this node graph is held under.
     """
+    import numpy as np
     from rclpy.parameter import Parameter
-    from builtin_interfaces.msg import Duration
-    from robur_control.messages import motor_command
+    from robur_control.messages import motor_command, window_from_msg, window_to_msg
     from robur_control.node_clock import NodeClockPeriodic, on_every_clock_update
+    from robur_control.window import Window
     from robur_msgs.msg import DrivesStatus, DriveStatus, MechanismState, WingState
     from rosgraph_msgs.msg import Clock
-    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    from trajectory_msgs.msg import JointTrajectory
     context = rclpy.Context()
     rclpy.init(context=context)
     executor = EventsExecutor(context=context)
@@ -276,9 +280,9 @@ def skeleton_rate():
     clock = Clock(clock=joints.header.stamp)
     status = DrivesStatus(drives=[DriveStatus(name=m) for m in MOTORS])
     wing = WingState(front=MechanismState(name='front'), rear=MechanismState(name='rear'))
-    window = JointTrajectory(joint_names=['dihedral', 'shoulder_incidence'], points=[
-        JointTrajectoryPoint(positions=[0.1, 0.2], velocities=[0.3, 0.4], accelerations=[0.5, 0.6],
-                             time_from_start=Duration(nanosec=5_000_000 * i)) for i in range(101)])
+    samples = np.full((2, 101), 0.1)
+    plan = Window(0, np.arange(101) * 0.005, samples, samples, samples)
+    window = window_to_msg(plan)
     depth = 1000
     pubs = dict(joints=sim.create_publisher(JointState, '/joint_states', depth),
                 clock=sim.create_publisher(Clock, '/clock', 10),
@@ -287,8 +291,12 @@ def skeleton_rate():
                 wing=ctl.create_publisher(WingState, '/wing/state', depth),
                 window=gen.create_publisher(JointTrajectory, '/wing/trajectory', 10))
     state = {'tick': 0}
+    zeros, mechanism = [0.0] * 4, tuple(0.1 * k for k in range(14))
 
-    def advance(_):
+    def advance(cmd):
+        if fields and cmd is not None:
+            u, w = list(cmd.position), list(cmd.velocity)
+            joints.position, joints.velocity, joints.effort = u + [0.1, 0.2], w + [0.1, 0.2], u + w
         state['tick'] += 1
         joints.header.stamp.sec, joints.header.stamp.nanosec = divmod(state['tick'] * 1_000_000,
                                                                       1_000_000_000)
@@ -299,16 +307,27 @@ def skeleton_rate():
 
     def control(msg):
         ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        pubs['command'].publish(motor_command(ns, [0.0] * 4, [0.0] * 4))
+        u = w = zeros
+        if fields:
+            pos, vel = dict(zip(msg.name, msg.position)), dict(zip(msg.name, msg.velocity))
+            u, w = [pos[m] for m in MOTORS], [vel[m] for m in MOTORS]
+            for m in (wing.front, wing.rear):
+                (m.alpha, m.alpha_dot, m.phi, m.phi_dot, m.phi_desired, m.theta, m.theta_measured,
+                 m.theta_desired, m.theta_dot_desired, m.lambda_distance, m.j_alpha, m.j_phi,
+                 m.root_margin, m.reach_margin) = mechanism
+                m.monotonic_margin, m.singular, m.speed_saturated, m.accel_saturated = (
+                    1.0, False, False, False)
+        pubs['command'].publish(motor_command(ns, u, w))
         pubs['wing'].publish(wing)
 
     sim.create_subscription(JointState, '/motor_commands', advance, 10)
     ctl.create_subscription(JointState, '/joint_states', control, 10)
-    ctl.create_subscription(JointTrajectory, '/wing/trajectory', lambda _: None, 10)
+    ctl.create_subscription(JointTrajectory, '/wing/trajectory',
+                            window_from_msg if fields else (lambda _: None), 10)
     ctl.create_subscription(DrivesStatus, '/drives/status', lambda _: None, 10)
-    # The nodes' own clock machinery: a callback on every /clock update in each sim-time node
-    # (kept alive by this name until the run ends).
-    clock_hooks = [NodeClockPeriodic(gen, 0.05, lambda: pubs['window'].publish(window), True),
+    # The nodes' own clock machinery (kept alive by this name until the run ends).
+    clock_hooks = [NodeClockPeriodic(gen, 0.05, lambda: pubs['window'].publish(
+                       window_to_msg(plan) if fields else window), True),
                    on_every_clock_update(ctl, lambda: ctl.get_clock().now())]
     for n in (sim, ctl, gen):
         executor.add_node(n)
@@ -350,7 +369,7 @@ def main():
     lock, timeouts = lockstep_rate()
     ping = pingpong_rate()
     loop, note, _, _ = closed_loop()
-    skeleton = skeleton_rate()
+    skeleton, traffic = skeleton_rate(), skeleton_rate(fields=True)
     per_step = 1e6 / (plant * 10000)
     rows = [
         ('plant alone, 10 kHz physics: sim s / wall s', f'{plant:.1f}x',
@@ -367,6 +386,9 @@ def main():
         ('closed loop generator+controller+hw_sim RTF',
          f'{loop:.2f}x' if loop else 'n/a', 'its message skeleton, no computation',
          f'{skeleton:.2f}x', f'{loop / skeleton:.2f}' if loop else '', '>= 5x'),
+        ('closed loop generator+controller+hw_sim RTF', f'{loop:.2f}x' if loop else 'n/a',
+         'skeleton + the field traffic of Python nodes', f'{traffic:.2f}x',
+         f'{loop / traffic:.2f}' if loop else '', '>= 5x'),
         ('closed loop run', note, '', '', '', ''),
     ]
     report('hw_sim', rows)

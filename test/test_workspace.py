@@ -72,3 +72,23 @@ def test_each_parameter_file_lists_every_declared_parameter(node_name, ros_conte
         node.destroy_node()
     assert not declared - listed, f'{path.name} does not list {sorted(declared - listed)}'
     assert not listed - declared - {'use_sim_time'}, f'{path.name} lists unknown {sorted(listed - declared)}'
+
+
+def test_the_parameter_files_agree_on_the_mechanism():
+    """Geometry, gears, control period and the drives' limits are repeated per node (one file per
+    node, as ``ros2 run --params-file`` takes them): every file that names one gives it the same
+    value."""
+    import yaml
+    from ament_index_python.packages import get_package_share_directory
+    shared = ('geometry.a', 'geometry.b', 'geometry.L', 'incidence_gear_mode',
+              'incidence_gear_ratio', 'control_period', 'max_motor_speed', 'max_phi_deg')
+    config = pathlib.Path(get_package_share_directory('robur_bringup')) / 'config'
+    seen = {}
+    for node_name in NODE_CONFIGS:
+        values = yaml.safe_load((config / f'{node_name}.yaml').read_text())[node_name][
+            'ros__parameters']
+        for key in shared:
+            if key in values:
+                seen.setdefault(key, {})[node_name] = values[key]
+    assert all(len(by_node) >= 2 for by_node in seen.values()), seen
+    assert {k: v for k, v in seen.items() if len(set(v.values())) > 1} == {}
