@@ -15,10 +15,10 @@ drives not armed: arm now) | tracking | resting, plus counters).
 Ticks are on the ``control_period`` grid of the node clock. With
 ``use_sim_time`` the node runs in lockstep (common.md): the tick for t_k runs
 when the joint state stamped t_k is in (the simulator sends it before /clock =
-t_k); when the clock reaches t_k first (seen by the timer and by a clock-jump
-callback, as EventsExecutor's ROS-time timers can skip a 1 ms step), the tick
-waits for that joint state, at most ``lockstep_timeout`` wall seconds (then it
-runs on the latest one and ``lockstep_timeouts`` counts it). A joint state
+t_k); when the clock reaches t_k first (seen by a callback on every /clock update,
+``robur_control.node_clock``, not a ROS-time timer), the tick waits for that joint
+state, at most ``lockstep_timeout`` wall seconds (then it runs on the latest one and
+``lockstep_timeouts`` counts it). A joint state
 repeated with the stamp of the last tick (a simulator waiting for its first
 command) gets the last command again. Without sim time the timer runs the tick on
 the latest joint state (and makes up up to ``_CATCH_UP`` ticks a late timer missed).

@@ -40,6 +40,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
+from robur_hw_sim import kernel
 from robur_hw_sim.aero import AeroParams, WingAero
 from robur_hw_sim.drive import ACTIVE, DriveParams, quantise
 from robur_hw_sim.faults import Fault, FaultParams, Injection, Supervisor
@@ -191,6 +192,8 @@ class HwSimNode(Node):
         self.rtf = float(values['real_time_factor'])
         self.lockstep_timeout = float(values['lockstep_timeout'])
         self.plant = Plant(plant_params)
+        self.physics = physics_path(self.plant)
+        self.get_logger().info(f'physics: {self.physics}')
         self.supervisor = Supervisor(self.plant, fault_params)
         self.status_every = max(1, round(1.0 / (values['status_rate'] * values['control_period'])))
         self.diag_every = max(1, round(1.0 / (values['diagnostics_rate']
@@ -414,7 +417,7 @@ class HwSimNode(Node):
         sup = self.supervisor
         values = dict(self.counters, watchdog_events=sup.watchdog_events,
                       fault_events=sup.fault_events, armed=sup.armed, tick=self.tick,
-                      sim_time=f'{self.plant.t:.6f}',
+                      sim_time=f'{self.plant.t:.6f}', physics=self.physics,
                       faults=','.join(Fault(f).name for f in sup.faults))
         level = DiagnosticStatus.OK
         if any(sup.faults):
@@ -453,6 +456,15 @@ class HwSimNode(Node):
             return response
         response.success, response.message = self.supervisor.inject(k, kind, request.value)
         return response
+
+
+def physics_path(plant):
+    """Which stepping the plant uses, for the log and /diagnostics."""
+    if plant.compiled:
+        return f'compiled kernel (numba {kernel.numba.__version__})'
+    if kernel.numba is None:
+        return 'interpreted (numba is not installed: about 5x slower)'
+    return 'interpreted (PlantParams.compiled is off)'
 
 
 def main(argv=None):

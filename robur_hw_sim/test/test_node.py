@@ -231,6 +231,8 @@ def test_out_of_range_command_is_rejected_yet_closes_its_tick(ros_context, node_
         return values.get('rejected_out_of_range') == '2'
     assert spin_until(events_executor, shown, timeout=5.0)
     assert diagnostics[-1].status[0].level == DiagnosticStatus.WARN
+    values = {kv.key: kv.value for kv in diagnostics[-1].status[0].values}
+    assert values['physics'].startswith('compiled kernel (numba ')     # numba is pinned
 
 
 def test_invalid_startup_parameter_names_it(ros_context):
