@@ -35,6 +35,8 @@ more area outboard); without forward speed about 1.4 W.
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 G = 9.81
 PLANFORMS = ('elliptic', 'rectangular')
 
@@ -95,8 +97,10 @@ def chord(params, r):
 class WingAero:
     """Strip model of ONE wing; ``loads`` returns its flap and pitch moments."""
 
-    def __init__(self, params):
+    def __init__(self, params, compiled=True):
+        """compiled: the strip loop compiled by numba when it is installed."""
         self.params = params.validate()
+        self._loop = _compiled_strips if compiled and _compiled_strips is not None else None
         semi = 0.5 * params.span
         n = int(params.strips)
         dr = semi / n
@@ -106,6 +110,7 @@ class WingAero:
             r = (j + 0.5) * dr
             c = chord(params, r)
             self._strips.append((r, c * dr, r * c * dr, c * c * dr, c * c * c * dr))
+        self._strip_array = np.array(self._strips)
         self._half_rho = 0.5 * params.air_density
         self._k_induced = 1.0 / (math.pi * params.oswald * params.aspect_ratio)
 
@@ -127,41 +132,52 @@ class WingAero:
         Moments act about the dihedral hinge (positive raises the wing, θ positive up)
         and the incidence axis (positive pitches nose up).
         """
-        # ``coefficients`` inlined (same arithmetic, same order): this runs once per strip at
-        # the aerodynamic rate of the physics loop.
         p = self.params
-        speed = p.flight_speed
-        beta = p.mean_pitch + incidence
-        half_rho = self._half_rho
-        k_induced = self._k_induced
-        stall, width, slope, cd0 = p.stall_angle, p.stall_width, p.lift_slope, p.cd0
-        pitch_axis = p.pitch_axis
-        damp = (math.pi / 16.0) * p.air_density * speed * incidence_dot
-        sqrt, atan2, exp, sin, cos = math.sqrt, math.atan2, math.exp, math.sin, math.cos
-        flap = pitch = normal = thrust = 0.0
-        for r, c_dr, rc_dr, c2_dr, c3_dr in self._strips:
-            w = r * theta_dot
-            v2 = speed * speed + w * w
-            if v2 < 1e-12:
-                continue
-            v = sqrt(v2)
-            aoa = beta - atan2(w, speed)
-            x = (abs(aoa) - stall) / width
-            sigma = 1.0 / (1.0 + exp(-x)) if x > -30.0 else 0.0
-            attached = slope * aoa
-            sn, cs = sin(aoa), cos(aoa)
-            cl = (1.0 - sigma) * attached + sigma * 2.0 * sn * cs
-            cd = ((1.0 - sigma) * (cd0 + k_induced * attached * attached)
-                  + sigma * (cd0 + 2.0 * sn * sn))
-            q = half_rho * v
-            fz = q * (cl * speed - cd * w)
-            fx = -q * (cl * w + cd * speed)
-            flap += fz * rc_dr
-            normal += fz * c_dr
-            thrust += fx * c_dr
-            arm = 0.25 + 0.25 * sigma - pitch_axis
-            pitch -= arm * fz * c2_dr + damp * c3_dr
-        return flap, pitch, normal * math.cos(theta), thrust
+        loop, strips = ((self._loop, self._strip_array) if self._loop is not None
+                        else (strip_loads, self._strips))
+        return loop(
+            strips, p.flight_speed, p.mean_pitch + incidence, self._half_rho, self._k_induced,
+            p.stall_angle, p.stall_width, p.lift_slope, p.cd0, p.pitch_axis,
+            (math.pi / 16.0) * p.air_density * p.flight_speed * incidence_dot, theta, theta_dot)
+
+
+def strip_loads(strips, speed, beta, half_rho, k_induced, stall, width, slope, cd0, pitch_axis,
+                damp, theta, theta_dot):
+    """``WingAero.loads`` over the strips (r, c dr, r c dr, c² dr, c³ dr): ``coefficients``
+    inlined, the same arithmetic in the same order. Compiled by numba where it is installed:
+    it runs once per strip at the aerodynamic rate of the physics loop."""
+    flap = pitch = normal = thrust = 0.0
+    for strip in strips:
+        r, c_dr, rc_dr, c2_dr, c3_dr = strip[0], strip[1], strip[2], strip[3], strip[4]
+        w = r * theta_dot
+        v2 = speed * speed + w * w
+        if v2 < 1e-12:
+            continue
+        v = math.sqrt(v2)
+        aoa = beta - math.atan2(w, speed)
+        x = (abs(aoa) - stall) / width
+        sigma = 1.0 / (1.0 + math.exp(-x)) if x > -30.0 else 0.0
+        attached = slope * aoa
+        sn, cs = math.sin(aoa), math.cos(aoa)
+        cl = (1.0 - sigma) * attached + sigma * 2.0 * sn * cs
+        cd = ((1.0 - sigma) * (cd0 + k_induced * attached * attached)
+              + sigma * (cd0 + 2.0 * sn * sn))
+        q = half_rho * v
+        fz = q * (cl * speed - cd * w)
+        fx = -q * (cl * w + cd * speed)
+        flap += fz * rc_dr
+        normal += fz * c_dr
+        thrust += fx * c_dr
+        arm = 0.25 + 0.25 * sigma - pitch_axis
+        pitch -= arm * fz * c2_dr + damp * c3_dr
+    return flap, pitch, normal * math.cos(theta), thrust
+
+
+try:
+    import numba
+    _compiled_strips = numba.njit(cache=True, nogil=True)(strip_loads)
+except ImportError:         # interpreted: the same function over a list of tuples
+    _compiled_strips = None
 
 
 def cycle_average(wing, amplitude, frequency, samples=400, incidence_amplitude=0.0,

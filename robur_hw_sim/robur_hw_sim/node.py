@@ -256,7 +256,8 @@ class HwSimNode(Node):
                     return SetParametersResult(successful=False, reason='flight_speed in [0, 30]')
                 if self.plant.wing is not None:
                     self.plant.wing = WingAero(replace(self.plant.wing.params,
-                                                       flight_speed=p.value))
+                                                       flight_speed=p.value),
+                                               self.plant.params.compiled)
             elif p.name == 'real_time_factor':
                 self.rtf = float(p.value)
         return SetParametersResult(successful=True)

@@ -98,7 +98,7 @@ class Plant:
         self.belt = params.belt_stiffness > 0.0
         self.w = wing_side_inertia(params.inertia, g.a, *self.k_gear, rigid_belt=not self.belt)
         self.wing_inertia = 2.0 * params.inertia.wing_flap
-        self.wing = WingAero(params.aero) if params.aero_enabled else None
+        self.wing = WingAero(params.aero, params.compiled) if params.aero_enabled else None
         self.rng = random.Random(params.seed)
         self.t = 0.0
         self.steps = 0

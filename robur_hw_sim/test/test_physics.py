@@ -230,6 +230,19 @@ def test_lossless_drives_put_their_electrical_energy_into_motion():
     assert abs(lossless_plant.energy_residual()) < 0.01 * lossless_plant.kinetic_energy
 
 
+def test_compiled_strip_loop_equals_the_interpreted_one():
+    """Attached, stalled, at rest and beating: the same four loads to rounding."""
+    rng = random.Random(5)
+    params = AeroParams(flight_speed=11.0)
+    compiled, interpreted = WingAero(params), WingAero(params, compiled=False)
+    assert compiled._loop is not None and interpreted._loop is None
+    for _ in range(500):
+        state = (rng.uniform(-0.6, 0.6), rng.uniform(-40.0, 40.0), rng.uniform(-0.5, 0.5),
+                 rng.uniform(-30.0, 30.0))
+        assert compiled.loads(*state) == pytest.approx(interpreted.loads(*state), rel=1e-12,
+                                                       abs=1e-12)
+
+
 def test_nose_down_on_the_downstroke_costs_less_power_at_the_same_lift():
     """The generator's default incidence lead of 90°, against the opposite phase."""
     amplitude, incidence = math.radians(25.0), math.radians(5.0)
