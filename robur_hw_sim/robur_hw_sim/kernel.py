@@ -14,7 +14,7 @@ Arrays (columns named below): ``s`` the plant state, ``ds`` one row of state per
 """
 import math
 
-from robur_hw_sim.drive import current_step
+from robur_hw_sim.drive import ACTIVE, OFF, current_step
 from robur_hw_sim.linkage import half_kick, mass_inverse, theta_derivatives
 
 try:
@@ -33,7 +33,6 @@ DRIVE_FIELDS = ('mode', 'u_cmd', 'w_cmd', 't_cmd', 'tau_cmd', 'u_hold', 'limit',
                 'e_elec', 'e_copper')
 (MODE, U_CMD, W_CMD, T_CMD, TAU_CMD, U_HOLD, LIMIT, HOLD, BUS, I, INTEG, W_EST, ENC, VOLTAGE,
  TAU_EM, LOSS, LIMITED, E_ELEC, E_COPPER) = range(len(DRIVE_FIELDS))
-ACTIVE, OFF = 0.0, 2.0          # drive.ACTIVE, drive.OFF
 HALF_PI = 0.5 * math.pi
 
 
