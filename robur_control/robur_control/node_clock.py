@@ -1,11 +1,10 @@
 """Periodic callbacks on a node's clock without a ROS-time timer under sim time.
 
-On rclpy 7.1.6's EventsExecutor a timer on ROS time makes every /clock update expensive:
-its timers manager (a thread of its own) is woken for each time jump. Measured in
-``bench/bench_hw_sim.py``'s message skeleton: one such timer costs about 55 µs per 1 kHz
-tick (6.2× real time with it, 9.6× without), while a clock-jump callback, called in the
-executor's thread from the /clock subscription, costs about 25 µs less. Such timers can
-also miss single clock steps after a large jump. Under sim time these nodes therefore
+On rclpy 7.1.6's EventsExecutor a timer on ROS time makes every /clock update expensive.
+Measured in ``bench/bench_hw_sim.py``'s message skeleton at 1 kHz: with one such timer in
+the generator it runs at 6.2× real time, without it 9.6× (about 55 µs a tick), and with a
+clock-jump callback doing the timer's job 7.7× (about 25 µs a tick). Such timers can also
+miss single clock steps after a large jump. Under sim time these nodes therefore
 run their periodic work from a jump callback; on the wall clock, from a plain timer.
 """
 from rclpy.clock import JumpThreshold
