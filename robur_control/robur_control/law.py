@@ -96,12 +96,17 @@ class MechanismLaw:
         self.phi_limit = min(config.max_phi, geometry.phi_max)
         self.reset(alpha, phi)
 
-    def reset(self, alpha, phi, alpha_dot=0.0, phi_dot=0.0):
-        """Start from a configuration (the measured one: no jump) at the given rates."""
+    def reset(self, alpha, phi, alpha_dot=0.0, phi_dot=0.0, sent_u_dot=None):
+        """Start from a configuration (the measured one: no jump) at the given rates.
+
+        sent_u_dot: the motor speeds last commanded, where the acceleration limit counts
+        from (default: the speeds of the given rates).
+        """
         self.alpha, self.phi = float(alpha), float(phi)
         self.alpha_dot, self.phi_dot = float(alpha_dot), float(phi_dot)
         self.theta, j_alpha, j_phi = self.g.theta_jacobian_scalar(self.alpha, self.phi)
-        self.u_dot = _motor_speeds(self.alpha_dot, self.phi_dot, j_alpha, j_phi)
+        self.u_dot = (tuple(sent_u_dot) if sent_u_dot is not None
+                      else _motor_speeds(self.alpha_dot, self.phi_dot, j_alpha, j_phi))
 
     def step(self, theta_star, theta_star_next, phi_desired, frequency, theta_measured,
              phi_measured, stroke_phase=None):

@@ -213,10 +213,8 @@ class Tracker:
         for law, (alpha, phi, alpha_dot, phi_dot), command in zip(self.laws, states, sent):
             # One tick back, so this tick's command is the measured configuration (what
             # ``follow`` sent, and where the drives are, a tick behind their setpoint, in flight).
-            law.reset(alpha - alpha_dot * dt, phi - phi_dot * dt, alpha_dot, phi_dot)
-            if command is not None:
-                # The acceleration limit bounds the change from the speeds last commanded.
-                law.u_dot = (command.u1_dot, command.u2_dot)
+            law.reset(alpha - alpha_dot * dt, phi - phi_dot * dt, alpha_dot, phi_dot,
+                      None if command is None else (command.u1_dot, command.u2_dot))
         tau = 1.0 / max(self.law_config.k_phi, 1.0)
         self.hold = Coast(self.g, t, states, tau,
                           self.laws[0].phi_limit)

@@ -37,6 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robur_hw_sim.jit import compiled
+
 G = 9.81
 PLANFORMS = ('elliptic', 'rectangular')
 
@@ -173,11 +175,7 @@ def strip_loads(strips, speed, beta, half_rho, k_induced, stall, width, slope, c
     return flap, pitch, normal * math.cos(theta), thrust
 
 
-try:
-    import numba
-    _compiled_strips = numba.njit(cache=True, nogil=True)(strip_loads)
-except ImportError:         # interpreted: the same function over a list of tuples
-    _compiled_strips = None
+_compiled_strips = compiled(strip_loads)     # None without numba: the loop runs interpreted
 
 
 def cycle_average(wing, amplitude, frequency, samples=400, incidence_amplitude=0.0,

@@ -26,6 +26,8 @@ import math
 from dataclasses import dataclass, fields
 from math import floor
 
+from robur_hw_sim.jit import jitable
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -110,6 +112,34 @@ def speed_filter_gain(p, h):
     return 1.0 - math.exp(-TWO_PI * p.speed_filter_hz * h)
 
 
+@jitable
+def loop_voltage(w_ff, error, w_est, integ, tau_ff, limit, i0, bus, kp, max_speed, kv, nkt_inv,
+                 ki_h, ke_n, deadbeat, decay):
+    """The drive's cascaded loop for one step (module docstring): (bus voltage, current-limited,
+    velocity integrator)."""
+    w_ref = w_ff + kp * error
+    if w_ref > max_speed:
+        w_ref = max_speed
+    elif w_ref < -max_speed:
+        w_ref = -max_speed
+    e = w_ref - w_est
+    i_ref = (kv * e + integ + tau_ff) * nkt_inv
+    if i_ref > limit:
+        i_ref, limited = limit, True
+    elif i_ref < -limit:
+        i_ref, limited = -limit, True
+    else:
+        limited = False
+        integ += ki_h * e
+    v = ke_n * w_est + deadbeat * (i_ref - decay * i0)
+    if v > bus:
+        v = bus
+    elif v < -bus:
+        v = -bus
+    return v, limited, integ
+
+
+@jitable
 def current_step(i0, v, u_dot, ke_n, inv_r, h_over_l, decay, h, c_area, c_area2):
     """The exact electrical step with V and u̇ held: (i(h), ∫i dt, ∫i² dt) (module docstring).
 
@@ -225,27 +255,10 @@ class Drive:
             limit, tau_ff = self.limit, self.tau_cmd
         else:
             w_ff, error, limit, tau_ff = 0.0, self.u_hold - enc, self.hold, 0.0
-        w_ref = w_ff + kp * error
-        if w_ref > max_speed:
-            w_ref = max_speed
-        elif w_ref < -max_speed:
-            w_ref = -max_speed
-        e = w_ref - w_est
-        i_ref = (kv * e + self.integ + tau_ff) * nkt_inv
-        if i_ref > limit:
-            i_ref, self.limited = limit, True
-        elif i_ref < -limit:
-            i_ref, self.limited = -limit, True
-        else:
-            self.limited = False
-            self.integ += ki_h * e
         i0 = self.i
-        v = ke_n * w_est + deadbeat * (i_ref - decay * i0)
-        bus = self.bus
-        if v > bus:
-            v = bus
-        elif v < -bus:
-            v = -bus
+        v, self.limited, self.integ = loop_voltage(w_ff, error, w_est, self.integ, tau_ff, limit,
+                                                   i0, self.bus, kp, max_speed, kv, nkt_inv,
+                                                   ki_h, ke_n, deadbeat, decay)
         i1, area, area2 = current_step(i0, v, u_dot, ke_n, inv_r, h_over_l, decay, h, c_area,
                                        c_area2)
         self.i, self.voltage = i1, v

@@ -1,8 +1,10 @@
 """The plant's hot loop compiled: n physics steps of the usual (uncoupled, rigid-belt) plant.
 
-The same arithmetic as ``Drive.step`` and ``Plant._mechanism_step`` (their docstrings
-hold the physics), written over flat float arrays so that numba compiles it to machine
-code: CPython spends ~12 µs on a physics step, the compiled loop well under one.
+``Drive.step`` and ``Plant._mechanism_step`` (their docstrings hold the physics) over flat
+float arrays, through the same plain helpers (``drive.loop_voltage`` and ``current_step``,
+``linkage.kick_drift``, ``half_kick``, ``mass_inverse``, ``theta_derivatives``: ``jit.jitable``),
+so that numba compiles it to machine code: CPython spends ~13 µs on a physics step, the
+compiled loop well under one.
 ``Plant.advance`` uses it when nothing needs the reference path (no encoder noise or
 dropout, no stuck rotor, no compliant belt, uncoupled gear); the tests hold the two paths
 against each other. Without numba, ``advance_steps`` is None and the plant runs its
@@ -14,13 +16,9 @@ Arrays (columns named below): ``s`` the plant state, ``ds`` one row of state per
 """
 import math
 
-from robur_hw_sim.drive import ACTIVE, OFF, current_step
-from robur_hw_sim.linkage import half_kick, mass_inverse, theta_derivatives
-
-try:
-    import numba
-except ImportError:             # the plant falls back to its reference path
-    numba = None
+from robur_hw_sim.drive import ACTIVE, OFF, current_step, loop_voltage
+from robur_hw_sim.jit import compiled, jitable
+from robur_hw_sim.linkage import half_kick, kick_drift, mass_inverse, theta_derivatives
 
 # Plant state s: q, p, v (α_f, ϕ_f, α_r, ϕ_r), kinematics (θ, Jα, Jϕ, θαα, θαϕ, θϕϕ)
 # and A⁻¹ (i11, i12, i22) per mechanism, motor angles and speeds, θ̇, held aero torques.
@@ -36,6 +34,7 @@ DRIVE_FIELDS = ('mode', 'u_cmd', 'w_cmd', 't_cmd', 'tau_cmd', 'u_hold', 'limit',
 HALF_PI = 0.5 * math.pi
 
 
+@jitable
 def _drive_step(d, k, u, u_dot, t):
     """``Drive.step`` without injected encoder faults, on state row d and constants k."""
     (inv_res, res, k_filter, inv_h, sign_width, kp, max_speed, kv, nkt_inv, ki_h, ke_n,
@@ -58,27 +57,10 @@ def _drive_step(d, k, u, u_dot, t):
         limit, tau_ff = d[LIMIT], d[TAU_CMD]
     else:
         w_ff, error, limit, tau_ff = 0.0, d[U_HOLD] - enc, d[HOLD], 0.0
-    w_ref = w_ff + kp * error
-    if w_ref > max_speed:
-        w_ref = max_speed
-    elif w_ref < -max_speed:
-        w_ref = -max_speed
-    e = w_ref - w_est
-    i_ref = (kv * e + d[INTEG] + tau_ff) * nkt_inv
-    if i_ref > limit:
-        i_ref, d[LIMITED] = limit, 1.0
-    elif i_ref < -limit:
-        i_ref, d[LIMITED] = -limit, 1.0
-    else:
-        d[LIMITED] = 0.0
-        d[INTEG] += ki_h * e
     i0 = d[I]
-    v = ke_n * w_est + deadbeat * (i_ref - decay * i0)
-    bus = d[BUS]
-    if v > bus:
-        v = bus
-    elif v < -bus:
-        v = -bus
+    v, limited, d[INTEG] = loop_voltage(w_ff, error, w_est, d[INTEG], tau_ff, limit, i0, d[BUS],
+                                        kp, max_speed, kv, nkt_inv, ki_h, ke_n, deadbeat, decay)
+    d[LIMITED] = 1.0 if limited else 0.0
     i1, area, area2 = current_step(i0, v, u_dot, ke_n, inv_r, h_over_l, decay, h, c_area,
                                    c_area2)
     d[I], d[VOLTAGE] = i1, v
@@ -91,6 +73,7 @@ def _drive_step(d, k, u, u_dot, t):
     return tau_em - loss
 
 
+@jitable
 def _mechanism_step(s, m, c, abl, tau1, tau2):
     """``Plant._mechanism_step`` (rigid belt) for mechanism m with constants row c."""
     h, half, two_jr, n2, nm1, n, wmm, rot = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]
@@ -101,16 +84,9 @@ def _mechanism_step(s, m, c, abl, tau1, tau2):
     p0, p1, v0, v1 = s[P + i], s[P + j], s[V + i], s[V + j]
     f0 = tau1 * (1.0 - ja) + tau2 * (1.0 + ja) + q_theta * ja
     f1 = (tau2 - tau1) * (1.0 + jp) + q_theta * jp
-    ph0, ph1 = p0, p1
-    kin0 = (s[kin], ja, jp, haa, hap, hpp)
-    for _ in range(2):
-        ph0, ph1 = half_kick(p0, p1, v0, v1, f0, f1, half, kin0, rot, nm1, n, wmm)
-        v0, v1 = i11 * ph0 + i12 * ph1, i12 * ph0 + i22 * ph1
-    d0, d1 = h * v0, h * v1
-    b11, b12, b22 = mass_inverse(two_jr, n2, nm1, n, wmm, ja + haa * d0 + hap * d1,
-                                 jp + hap * d0 + hpp * d1)
-    alpha = s[Q + i] + half * (v0 + b11 * ph0 + b12 * ph1)
-    phi = s[Q + j] + half * (v1 + b12 * ph0 + b22 * ph1)
+    alpha, phi, ph0, ph1 = kick_drift(s[Q + i], s[Q + j], p0, p1, v0, v1, f0, f1, h,
+                                      (s[kin], ja, jp, haa, hap, hpp), i11, i12, i22, two_jr, n2,
+                                      nm1, n, wmm, rot)
     k1 = theta_derivatives(abl[0], abl[1], abl[2], alpha, phi)
     theta, ja, jp, haa, hap, hpp = k1
     i11, i12, i22 = mass_inverse(two_jr, n2, nm1, n, wmm, ja, jp)
@@ -145,14 +121,4 @@ def _advance_steps(n, steps, s, ds, dk, mc, abl):
         s[E_AERO] -= s[Q_THETA] * (s[KIN] - theta_f) + s[Q_THETA + 1] * (s[KIN + 6] - theta_r)
 
 
-if numba is not None:
-    _jit = numba.njit(cache=True, nogil=True)
-    current_step = _jit(current_step)
-    _drive_step = _jit(_drive_step)
-    theta_derivatives = _jit(theta_derivatives)
-    mass_inverse = _jit(mass_inverse)
-    half_kick = _jit(half_kick)
-    _mechanism_step = _jit(_mechanism_step)
-    advance_steps = _jit(_advance_steps)
-else:
-    advance_steps = None
+advance_steps = compiled(_advance_steps)

@@ -38,9 +38,12 @@ from math import asin, cos, sin, sqrt
 
 from robur_kinematics.gears import incidence_from_rear
 
+from robur_hw_sim.jit import jitable
+
 HALF_PI = 0.5 * math.pi
 
 
+@jitable
 def theta_derivatives(a, b, L, alpha, phi):
     """(θ, Jα, Jϕ, θαα, θαϕ, θϕϕ) at one point, plain ``math`` (eq 4, 5, 10 and their derivatives).
 
@@ -67,6 +70,7 @@ def theta_derivatives(a, b, L, alpha, phi):
             first * (uu - r * r * cube) + second * l_p * l_p)
 
 
+@jitable
 def mass_inverse(two_jr, n2, nm1, n, wmm, ja, jp):
     """(i11, i12, i22): the inverse of one mechanism's own block M_m (docstring) at g = (Jα, Jϕ).
 
@@ -80,6 +84,7 @@ def mass_inverse(two_jr, n2, nm1, n, wmm, ja, jp):
     return a22 * inv, -a12 * inv, a11 * inv
 
 
+@jitable
 def half_kick(p0, p1, v0, v1, f0, f1, half, kin, rot, nm1, n, wmm):
     """p + h/2 (Q + ∂T/∂q) of one uncoupled mechanism (W_fr = 0) at rates v: (p0, p1).
 
@@ -89,6 +94,28 @@ def half_kick(p0, p1, v0, v1, f0, f1, half, kin, rot, nm1, n, wmm):
     big = rot * (nm1 * td + n * v1) + wmm * td
     return (p0 + half * (f0 + big * (kin[3] * v0 + kin[4] * v1)),
             p1 + half * (f1 + big * (kin[4] * v0 + kin[5] * v1)))
+
+
+@jitable
+def kick_drift(alpha, phi, p0, p1, v0, v1, f0, f1, h, kin, i11, i12, i22, two_jr, n2, nm1, n,
+               wmm, rot):
+    """The leapfrog's first half kick and drift for one uncoupled mechanism (``plant``):
+    (α', ϕ', p½0, p½1), from (α, ϕ), p, v, the held forces Q = (f0, f1), the kinematics
+    ``kin`` and A⁻¹ (i11, i12, i22) at q.
+
+    Two fixed-point sweeps for p½ = p + h/2 (Q + ∂T/∂q(q, v½)); the drift averages
+    A⁻¹ at q and at the predicted q' (the Jacobian's Taylor step J + H Δq).
+    """
+    half = 0.5 * h
+    ph0, ph1 = p0, p1
+    for _ in range(2):
+        ph0, ph1 = half_kick(p0, p1, v0, v1, f0, f1, half, kin, rot, nm1, n, wmm)
+        v0, v1 = i11 * ph0 + i12 * ph1, i12 * ph0 + i22 * ph1
+    d0, d1 = h * v0, h * v1
+    b11, b12, b22 = mass_inverse(two_jr, n2, nm1, n, wmm, kin[1] + kin[3] * d0 + kin[4] * d1,
+                                 kin[2] + kin[4] * d0 + kin[5] * d1)
+    return (alpha + half * (v0 + b11 * ph0 + b12 * ph1), phi + half * (v1 + b12 * ph0 + b22 * ph1),
+            ph0, ph1)
 
 
 def gear_partials(mode, ratio):

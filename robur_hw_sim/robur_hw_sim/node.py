@@ -40,7 +40,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
-from robur_hw_sim import kernel
+from robur_hw_sim import jit
 from robur_hw_sim.aero import AeroParams, WingAero
 from robur_hw_sim.drive import ACTIVE, DriveParams, quantise
 from robur_hw_sim.faults import Fault, FaultParams, Injection, Supervisor
@@ -462,8 +462,8 @@ class HwSimNode(Node):
 def physics_path(plant):
     """Which stepping the plant uses, for the log and /diagnostics."""
     if plant.compiled:
-        return f'compiled kernel (numba {kernel.numba.__version__})'
-    if kernel.numba is None:
+        return f'compiled kernel (numba {jit.numba.__version__})'
+    if jit.numba is None:
         return 'interpreted (numba is not installed: about 5x slower)'
     return 'interpreted (PlantParams.compiled is off)'
 

@@ -39,8 +39,9 @@ import numpy as np
 from robur_hw_sim import kernel
 from robur_hw_sim.aero import AeroParams, WingAero
 from robur_hw_sim.drive import Drive, DriveParams
-from robur_hw_sim.linkage import (InertiaParams, gear_partials, half_kick, mass_inverse,
-                                  motor_angles, theta_derivatives, wing_side_inertia)
+from robur_hw_sim.linkage import (InertiaParams, gear_partials, half_kick, kick_drift,
+                                  mass_inverse, motor_angles, theta_derivatives,
+                                  wing_side_inertia)
 from robur_hw_sim.thermal import ThermalParams, winding_temperature
 
 HALF_PI = 0.5 * math.pi
@@ -341,23 +342,15 @@ class Plant:
         q_end − k (θ' − wing_theta) at the end position θ'; returns k (θ' − wing_theta).
         """
         h, half, two_jr, n2, nm1, n, wmm, rot = self._mconst[m]
-        _, ja, jp, haa, hap, hpp = self.kin[m]
+        ja, jp = self.kin[m][1:3]
         i11, i12, i22 = self.conf[m][:3]
         i, j = 2 * m, 2 * m + 1
         p0, p1, v0, v1 = self.p[i], self.p[j], self.v[i], self.v[j]
         f0 = tau1 * (1.0 - ja) + tau2 * (1.0 + ja) + q_theta * ja
         f1 = (tau2 - tau1) * (1.0 + jp) + q_theta * jp
-        kin = self.kin[m]
-        for _ in range(2):
-            ph0, ph1 = half_kick(p0, p1, v0, v1, f0, f1, half, kin, rot, nm1, n, wmm)
-            v0, v1 = i11 * ph0 + i12 * ph1, i12 * ph0 + i22 * ph1
-        # Predictor of M(q'): the Jacobian's Taylor step.
-        d0, d1 = h * v0, h * v1
-        b11, b12, b22 = mass_inverse(two_jr, n2, nm1, n, wmm, ja + haa * d0 + hap * d1,
-                                     jp + hap * d0 + hpp * d1)
         q = self.q
-        alpha = q[i] + half * (v0 + b11 * ph0 + b12 * ph1)
-        phi = q[j] + half * (v1 + b12 * ph0 + b22 * ph1)
+        alpha, phi, ph0, ph1 = kick_drift(q[i], q[j], p0, p1, v0, v1, f0, f1, h, self.kin[m],
+                                          i11, i12, i22, two_jr, n2, nm1, n, wmm, rot)
         a, b, L = self._abl
         kin = theta_derivatives(a, b, L, alpha, phi)
         theta, ja, jp = kin[:3]

@@ -1,0 +1,16 @@
+"""numba where it is installed: ``compiled`` for the entry points called from Python,
+``jitable`` for the plain physics functions they call (which stay plain Python functions
+when Python calls them). Without numba nothing is compiled and the plant runs interpreted."""
+try:
+    import numba
+    from numba.extending import register_jitable as jitable
+except ImportError:
+    numba = None
+
+    def jitable(function):
+        return function
+
+
+def compiled(function):
+    """``function`` compiled (the machine code cached beside its module), or None without numba."""
+    return numba.njit(cache=True, nogil=True)(function) if numba is not None else None
