@@ -293,13 +293,8 @@ def test_controller_restarted_mid_flight_keeps_the_motor_speeds(ros_context):
 def test_a_second_controller_mid_flight_is_rejected_reported_and_the_flight_goes_on(ros_context):
     """An easy mistake: ``ros2 run robur_control controller`` while one already flies."""
     with flying(ros_context) as s:
-        from robur_control.controller_node import ControllerNode
-        from robur_testing.system import _overrides
         started = s.sim_time
-        second = ControllerNode(context=s.context,
-                                parameter_overrides=_overrides(s.params['controller']))
-        s.executor.add_node(second)
-        s.nodes['second_controller'] = second       # shut down with the others
+        s.start_second_controller()
         assert s.run_until(started + 2.0)
         hw = s.nodes['hw_sim']
         assert hw.counters['foreign_commands'] > 100, hw.counters

@@ -24,7 +24,7 @@ once every subscriber is matched. ``launch_ramp``: still air until the first arm
 then the flight speed ramps up (``robur_hw_sim.launch``).
 
 One command source: armed, the node follows the /motor_commands publisher it was armed
-under (its GID, ``robur_hw_sim.command_source``); another publisher's commands are
+under (its GID, ``robur_hw_sim.command_source.CommandSource``); another publisher's commands are
 rejected, counted (``foreign_commands``) and reported as an ERROR on /diagnostics; once the
 followed one has left the graph, the next one is followed (``command_source_changes``).
 """
@@ -43,8 +43,6 @@ from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
-from rclpy.serialization import deserialize_message
 from robur_msgs.msg import DriveStatus, DrivesStatus
 from robur_msgs.srv import InjectFault
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -52,7 +50,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
 from robur_hw_sim import jit
-from robur_hw_sim.command_source import GID_SIZE, PublisherTap, gid_hex
+from robur_hw_sim.command_source import CommandSource
 from robur_hw_sim.aero import WingAero, regime_pitch
 from robur_hw_sim.config import (GROUPS, TOP, StartupError,  # noqa: F401 (StartupError: API)
                                  _group_parameters, build_models)
@@ -105,15 +103,9 @@ class HwSimNode(Node):
         self.pub_status = self.create_publisher(DrivesStatus, '/drives/status', TELEMETRY_DEPTH)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', 10) if self.sim_time else None
-        # Raw: the tap hands out the commands with their publishers (command_source.py).
-        self.create_subscription(JointState, '/motor_commands', self._on_command_raw, 10,
-                                 raw=True)
         # One command source: the publisher the drives were armed under (command_source.py).
-        self.tap = PublisherTap(self, JointState, '/motor_commands', QoSProfile(depth=10))
-        self.source_gid = None      # publisher of the last command taken
-        self.lock_gid = None        # the one followed while armed
-        self.foreign_gid = None
-        self.foreign_reported = 0   # foreign_commands at the last /diagnostics
+        self.commands = CommandSource(self, JointState, '/motor_commands', self._on_command,
+                                      self.counters)
         self.create_service(SetBool, '~/arm', self._on_arm)
         self.create_service(InjectFault, '~/inject_fault', self._on_inject)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -199,10 +191,6 @@ class HwSimNode(Node):
         """Setpoints [(u, u̇, τ)] × 4 from a command, or None (rejected)."""
         return parse_setpoints(self.plant, msg.name, msg.position, msg.velocity, msg.effort)
 
-    def _on_command_raw(self, raw):
-        for data, gid in self.tap.take(raw):
-            self._on_command(deserialize_message(data, JointState), gid)
-
     def _on_command(self, msg, gid):
         if self.run_until_ns is not None and self._held():
             self.held_command = (msg, gid)     # served when run_until is raised
@@ -213,12 +201,12 @@ class HwSimNode(Node):
             self.get_logger().warning('rejected /motor_commands (unknown joint, NaN/inf or '
                                       'inconsistent lengths); last valid setpoint kept',
                                       throttle_duration_sec=1.0)
-        if not self._from_source(gid):
+        if not self.commands.follows(gid, self.supervisor.armed):
             return
         valid = setpoints is not None and self._in_range(setpoints)
         if not self.sim_time:
             if valid:
-                self.source_gid = gid
+                self.commands.taken(gid)
                 self.supervisor.command(setpoints, self.plant.t)
             return
         stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
@@ -235,40 +223,10 @@ class HwSimNode(Node):
             self.counters['stale_commands' if stamp < now else 'future_commands'] += 1
             return
         self.started = True
-        self.source_gid = gid
+        self.commands.taken(gid)
         self._auto_arm()    # before the tick's command, which the armed drives then follow
         self.supervisor.command(setpoints, self.plant.t)
         self._advance()
-
-    def _from_source(self, gid):
-        """Armed, only the publisher armed under is followed; a command of another one is
-        rejected, counted and reported (it neither moves the drives nor closes a tick). If
-        that publisher has left the graph (a restarted controller), the lock passes on."""
-        if not self.supervisor.armed:
-            self.lock_gid = None
-            return True
-        if gid is None or gid == self.lock_gid:
-            return True     # (None: the tap missed it, or no tap: nothing to tell them apart)
-        if self.lock_gid is None:
-            self.lock_gid = gid
-            return True
-        if self.lock_gid in self._command_publishers():
-            self.counters['foreign_commands'] += 1
-            self.foreign_gid = gid
-            self.get_logger().error(
-                f'rejected /motor_commands from a second publisher ({gid_hex(gid)}): the drives '
-                f'follow {gid_hex(self.lock_gid)}, the one they were armed under',
-                throttle_duration_sec=1.0)
-            return False
-        self.counters['command_source_changes'] += 1
-        self.get_logger().warning(f'/motor_commands publisher {gid_hex(self.lock_gid)} is gone: '
-                                  f'following {gid_hex(gid)}', throttle_duration_sec=1.0)
-        self.lock_gid = gid
-        return True
-
-    def _command_publishers(self):
-        return {bytes(i.endpoint_gid[:GID_SIZE])
-                for i in self.get_publishers_info_by_topic('/motor_commands')}
 
     def _in_range(self, setpoints):
         """False (counted, logged) if a setpoint is beyond what the drives accept (faults.py)."""
@@ -377,20 +335,15 @@ class HwSimNode(Node):
                       faults=','.join(Fault(f).name for f in sup.faults))
         level = DiagnosticStatus.OK
         message = 'armed' if sup.armed else 'disarmed'
-        foreign = self.counters['foreign_commands'] - self.foreign_reported
-        self.foreign_reported = self.counters['foreign_commands']
+        foreign = self.commands.report(values)
         if any(sup.faults):
             level = DiagnosticStatus.ERROR
         elif self.counters['rejected_commands'] or self.counters['rejected_out_of_range'] \
                 or self.counters['lockstep_timeouts']:
             level = DiagnosticStatus.WARN
         if foreign:
-            # GIDs only here: they differ from run to run (a lockstep run's bag does not).
             level = DiagnosticStatus.ERROR
-            values['command_source'] = gid_hex(self.lock_gid)
-            values['foreign_source'] = gid_hex(self.foreign_gid)
-            message += (f'; {foreign} /motor_commands from a second publisher rejected since the '
-                        'last report')
+            message += f'; {foreign}'
         status = DiagnosticStatus(level=level, name='hw_sim', hardware_id='robur_hw_sim',
                                   message=message,
                                   values=[KeyValue(key=k, value=str(v))
@@ -400,7 +353,7 @@ class HwSimNode(Node):
         self.pub_diag.publish(msg)
 
     def destroy_node(self):
-        self.tap.destroy()
+        self.commands.destroy()
         super().destroy_node()
 
     # -- services --------------------------------------------------------------------
@@ -413,7 +366,7 @@ class HwSimNode(Node):
         success, message = self.supervisor.arm(on, self.plant.t)
         if success and on:
             self.launch.armed(self.plant.t)
-            self.lock_gid = self.source_gid
+            self.commands.arm()
         self.get_logger().info(f'arm({on}) at t = {self.plant.t:.3f} s: {message}')
         return success, message
 

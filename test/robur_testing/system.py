@@ -188,6 +188,16 @@ class System:
         self.executor.add_node(node)
         return node
 
+    def start_second_controller(self):
+        """Another controller, as ``ros2 run robur_control controller`` started by hand while
+        one already flies (an easy mistake); shut down with the others."""
+        from robur_control.controller_node import ControllerNode
+        node = ControllerNode(context=self.context,
+                              parameter_overrides=_overrides(self.params['controller']))
+        self.executor.add_node(node)
+        self.nodes['second_controller'] = node
+        return node
+
     def stop_node(self, name):
         """Remove node ``name`` from the executor and destroy it (a crash, seen from outside)."""
         node = self.nodes.pop(name)

@@ -15,6 +15,13 @@ cycle per tick: /joint_states and /clock for tick k, then the command stamped t_
 the RPDOs, SYNC, the TPDOs come back and the tick advances (or after ``lockstep_timeout``
 wall seconds without the command, counted). ``sim_time: false`` (real drives): SYNC from a
 wall timer every ``control_period`` with the newest valid command.
+
+One command source, as hw_sim: armed, the bridge follows the /motor_commands publisher it was
+armed under (its GID, ``robur_hw_sim.command_source.CommandSource``); another publisher's
+commands are rejected (they neither reach the drives nor close a tick), counted
+(``foreign_commands``) and reported as an ERROR on /diagnostics; once the followed one has left
+the graph, the next one is followed (``command_source_changes``). No DriveStatus fault code is
+set: a fault would stop drives that follow their controller well.
 """
 import math
 import sys
@@ -35,6 +42,7 @@ from robur_control.shell import run_node
 from robur_drives.config import MOTORS, PARAMETERS, StartupError, build_config
 from robur_drives.master import DriveBus
 from robur_drives.wing import WingAngles
+from robur_hw_sim.command_source import CommandSource
 
 JOINTS = MOTORS + ('dihedral', 'shoulder_incidence')
 NS = 1_000_000_000
@@ -76,7 +84,8 @@ class BridgeNode(Node):
         self.diag_every = max(1, round(1.0 / (values['diagnostics_rate']
                                               * config.control_period)))
         self.counters = {'rejected_commands': 0, 'stale_commands': 0, 'future_commands': 0,
-                         'lockstep_timeouts': 0}
+                         'lockstep_timeouts': 0, 'foreign_commands': 0,
+                         'command_source_changes': 0}
         self.latencies = []         # wall s from SYNC to the cycle's last TPDO
         self.tick = 0
         self.started = False
@@ -93,7 +102,8 @@ class BridgeNode(Node):
         self.pub_status = self.create_publisher(DrivesStatus, '/drives/status', TELEMETRY_DEPTH)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', 10) if self.sim_time else None
-        self.create_subscription(JointState, '/motor_commands', self._on_command, 10)
+        self.commands = CommandSource(self, JointState, '/motor_commands', self._on_command,
+                                      self.counters)
         self.create_service(SetBool, '~/arm', self._on_arm)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.last_advance = time.monotonic_ns()
@@ -128,9 +138,13 @@ class BridgeNode(Node):
         self.closed = True
         self.bus.close()
 
+    def destroy_node(self):
+        self.commands.destroy()
+        super().destroy_node()
+
     # -- commands and time ---------------------------------------------------------------
 
-    def _on_command(self, msg):
+    def _on_command(self, msg, gid):
         previous = self.setpoints or [(m.position, 0.0, 0.0) for m in self.bus.motors]
         setpoints = parse_command(msg, previous)
         if setpoints is None:
@@ -138,9 +152,12 @@ class BridgeNode(Node):
             self.get_logger().warning('rejected /motor_commands (unknown joint, NaN/inf or '
                                       'inconsistent lengths); last valid setpoint kept',
                                       throttle_duration_sec=1.0)
+        if not self.commands.follows(gid, self.bus.armed):
+            return
         if not self.sim_time:
             if setpoints is not None:
                 self.setpoints, self.last_command_tick = setpoints, self.tick
+                self.commands.taken(gid)
             return
         stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
         now = self.tick * self.period_ns
@@ -150,6 +167,7 @@ class BridgeNode(Node):
             return
         if setpoints is not None:
             self.setpoints, self.last_command_tick = setpoints, self.tick
+            self.commands.taken(gid)
         self.started = True
         self._advance()
 
@@ -249,9 +267,13 @@ class BridgeNode(Node):
         level = DiagnosticStatus.ERROR if errors else DiagnosticStatus.OK
         if not errors and self.counters['rejected_commands']:
             level = DiagnosticStatus.WARN
+        message = errors[0] if errors else ('armed' if bus.armed else 'disarmed')
+        foreign = self.commands.report(values)
+        if foreign:
+            level = DiagnosticStatus.ERROR
+            message += f'; {foreign}'
         status = DiagnosticStatus(level=level, name='cia402_bridge', hardware_id='robur_drives',
-                                  message=errors[0] if errors else
-                                  ('armed' if bus.armed else 'disarmed'),
+                                  message=message,
                                   values=[KeyValue(key=k, value=str(v))
                                           for k, v in values.items()])
         msg = DiagnosticArray(status=[status])
@@ -262,6 +284,8 @@ class BridgeNode(Node):
 
     def _on_arm(self, request, response):
         response.success, response.message = self.bus.arm(bool(request.data))
+        if response.success and request.data:
+            self.commands.arm()
         self.get_logger().info(f'arm({request.data}): {response.message}')
         return response
 

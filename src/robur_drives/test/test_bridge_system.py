@@ -124,6 +124,30 @@ def assert_telemetry_is_the_plants(system, bus, emulator):
         assert abs(m.temperature - sent[0x2101]) <= 0.1
 
 
+def test_a_second_controller_mid_flight_is_rejected_reported_and_the_flight_goes_on(
+        ros_context, channel, emulator):
+    """As hw_sim: the bridge follows the controller it was armed under, over the bus."""
+    with flying(ros_context, channel) as s:
+        started = s.sim_time
+        s.start_second_controller()
+        assert s.run_until(started + 1.5, wall_timeout=60.0)
+        bridge = s.nodes['cia402_bridge']
+        assert bridge.counters['foreign_commands'] > 100, bridge.counters
+        assert bridge.counters['lockstep_timeouts'] == 0
+        errors = [st for m in s.log.diagnostics for st in m.status
+                  if st.name == 'cia402_bridge' and st.level == st.ERROR]
+        assert errors, 'no ERROR on /diagnostics'
+        values = {kv.key: kv.value for kv in errors[-1].values}
+        assert 'second publisher' in errors[-1].message and values['foreign_source'] != \
+            values['command_source'], values
+        f = figures(s.log, started, started + 1.5)
+        print(f"second controller: {bridge.counters['foreign_commands']} commands rejected, "
+              f"peak error {f['di_peak']:.3f}° / {f['sinc_peak']:.3f}°")
+        assert f['di_peak'] <= 0.5 and f['sinc_peak'] <= 0.5, f
+        drives = s.log.status[-1].drives
+        assert all(d.armed and d.fault == DriveStatus.FAULT_NONE for d in drives)
+
+
 def test_drive_fault_emcy_gives_a_safe_stop_and_a_rearm_resets_it(ros_context, channel,
                                                                  emulator, bus_log):
     with flying(ros_context, channel) as s:
