@@ -13,9 +13,9 @@ run (a shared 2-core machine makes absolute numbers soft):
   (the nodes' translations, recording), from a second, instrumented flight;
 - set-up cost of a flight (parameters → cores, before the first tick);
 - memory: resident set of a fresh process (after its imports) at every chunk of a short and
-  a 10× longer flight, streamed to .npz chunks and to an MCAP bag (flat: the samples go to
-  the file), and at the end of the same flights kept in memory (grows: the arrays), with
-  the wall time of the bag flights (CDR serialisation by rosbags).
+  a 20× longer flight, streamed to .npz chunks and to an MCAP bag (flat: the samples go to
+  the file; and from the middle to the end of the long flight), and at the end of the same
+  flights kept in memory (grows: the arrays), with the wall time of the streamed flights.
 
 ``python bench/bench_engine.py --quick`` runs shorter flights.
 """
@@ -33,7 +33,7 @@ from benchlib import machine, report
 QUICK = '--quick' in sys.argv
 DEMO = {'trajectory_generator': {'flight_speed': 11.0}, 'hw_sim': {'flight_speed': 11.0}}
 FLIGHT = 2.0 if QUICK else 5.0          # s of sim time per speed run
-SHORT, LONG = (2.0, 10.0) if QUICK else (3.0, 30.0)
+SHORT, LONG = (2.0, 10.0) if QUICK else (3.0, 60.0)
 
 
 def engine_rate(seconds):
@@ -113,11 +113,11 @@ def rss_mb():
 class Probe:
     # A sink that notes the resident memory at every chunk it passes on.
     def __init__(self, inner):
-        self.inner, self.peak = inner, 0.0
+        self.inner, self.peaks = inner, [0.0]
 
     def write(self, chunk):
         self.inner.write(chunk)
-        self.peak = max(self.peak, rss_mb())
+        self.peaks.append(max(self.peaks[-1], rss_mb()))
 
     def close(self):
         self.inner.close()
@@ -131,21 +131,22 @@ sink = {{'npz': lambda: Probe(NpzSink(path)), 'bag': lambda: Probe(BagSink(path)
 start = time.perf_counter()
 flight = fly(scenario, stream_to=sink)
 wall = time.perf_counter() - start
-rss = max(sink.peak, rss_mb()) if sink else rss_mb()   # in memory: the result holds the arrays
-print(json.dumps({{'rss_mb': rss, 'wall': wall,
+rss = max(sink.peaks[-1], rss_mb()) if sink else rss_mb()   # in memory: the result holds them
+mid = sink.peaks[len(sink.peaks) // 2] if sink else rss     # the peak up to the middle chunk
+print(json.dumps({{'rss_mb': rss, 'mid_mb': mid, 'wall': wall,
                   'rclpy': any(m.startswith('rclpy') for m in sys.modules)}}))
 '''
 
 
 def peak_rss(mode, seconds):
-    """(RSS MB during/after the flight, wall s of the flight, rclpy imported) of a fresh
-    process flying it."""
+    """(RSS MB during/after the flight, wall s of the flight, rclpy imported, RSS MB up to
+    its middle chunk) of a fresh process flying it."""
     with tempfile.TemporaryDirectory() as tmp:
         out = subprocess.run([sys.executable, '-c', _CHILD.format(demo=DEMO), mode, str(seconds),
                               os.path.join(tmp, 'out')], capture_output=True, text=True,
                              check=True)
     result = json.loads(out.stdout.strip().splitlines()[-1])
-    return result['rss_mb'], result['wall'], result['rclpy']
+    return result['rss_mb'], result['wall'], result['rclpy'], result['mid_mb']
 
 
 def ros_closed_loop():
@@ -182,13 +183,18 @@ def main():
     ]
     for mode, label in (('npz', 'streamed to .npz chunks'), ('bag', 'streamed to an MCAP bag'),
                         ('memory', 'kept in memory (arrays)')):
-        (short, short_wall, r1), (long, long_wall, r2) = memory[mode, SHORT], memory[mode, LONG]
+        (short, _, r1, _), (long, long_wall, r2, mid) = memory[mode, SHORT], memory[mode, LONG]
         rows.append((f'RSS MB, {label}: {SHORT:g} s -> {LONG:g} s flight',
                      f'{short:.1f} -> {long:.1f}', 'growth', f'{long - short:+.1f} MB',
                      f'{long / short:.2f}', 'flat' if mode != 'memory' else ''))
+        if mode != 'memory':
+            rows.append((f'RSS MB, {label}: middle -> end of the {LONG:g} s flight',
+                         f'{mid:.1f} -> {long:.1f}', 'growth', f'{long - mid:+.1f} MB',
+                         f'{long / mid:.2f}', 'flat'))
         if mode == 'bag':
             rows.append(('engine streaming an MCAP bag: sim s / wall s', f'{LONG / long_wall:.1f}x',
-                         'streaming .npz', f'{LONG / memory["npz", LONG][1]:.1f}x', '', ''))
+                         'streaming .npz', f'{LONG / memory["npz", LONG][1]:.1f}x',
+                         f'{memory["npz", LONG][1] / long_wall:.2f}', ''))
         assert not (r1 or r2), 'the engine imported rclpy'
     report('engine', rows)
     print('\nwhere an engine tick goes (wall µs per 1 ms tick, instrumented flight):')

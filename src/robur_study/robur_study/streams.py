@@ -4,11 +4,16 @@
 /wing/trajectory through the recorder's writer (``robur_bringup.recorder.BagWriter``: the
 same layout, schemas, type hashes and crash-safe checkpoints as ``robur run --record``),
 log time = the sample's stamp. The messages are serialised to CDR by ``rosbags``' typestore
-(its Jazzy types, plus robur_msgs registered from their installed definitions): no rclpy.
+(its Jazzy types, plus robur_msgs registered from their installed definitions): no rclpy; the
+fixed-size ones a chunk at a time into layouts found from rosbags (``robur_study.cdr``), the
+same bytes. The bag is checkpointed after every chunk (not every wall second, as the
+recorder does): the sink then holds at most one chunk's bytes, so a flight's memory does not
+grow with its duration or the machine's speed.
 ``NpzSink`` writes each chunk's arrays to ``<folder>/chunk_NNNNNN.npz`` (fast, numpy only);
 ``read_npz`` joins them again.
 """
 import glob
+import math
 import os
 
 import numpy as np
@@ -19,8 +24,11 @@ from robur_control.controller_core import MECHANISM_FIELDS
 from robur_control.window import JOINTS as DOFS
 from robur_control.window import wire_offsets
 from robur_hw_sim.readout import DRIVE_FIELDS, JOINTS, MOTORS
+from robur_study.cdr import Layout
 
 NS = 1_000_000_000
+_FLAGS = ('singular', 'speed_saturated', 'accel_saturated', 'armed', 'current_limited')
+_DRIVE_ROW = DRIVE_FIELDS + ('fault',)      # one drive of /drives/status, as packed
 _ROBUR = ('robur_msgs/msg/MechanismState', 'robur_msgs/msg/WingState',
           'robur_msgs/msg/DriveStatus', 'robur_msgs/msg/DrivesStatus')
 # Topic, type and the publisher's QoS depth (reliable, volatile, keep last) in the nodes.
@@ -46,7 +54,9 @@ class BagSink:
     """A rosbag2 MCAP bag at ``bag`` (a new folder); see the module docstring."""
 
     def __init__(self, bag, compression='zstd'):
-        self.writer = BagWriter(os.fspath(bag), compression=compression)
+        # Checkpoints on chunks, not on the wall clock: what the sink holds is one chunk's
+        # bytes, whatever the flight's duration and the machine's speed.
+        self.writer = BagWriter(os.fspath(bag), compression=compression, flush_interval=math.inf)
         for name, type_name, depth in TOPICS:
             self.writer.add_topic(name, type_name, [QosInfo(history='keep_last', depth=depth)])
         self.store = store = typestore()
@@ -58,49 +68,90 @@ class BagSink:
         self._drive = t[_ROBUR[2]]
         self._trajectory = t['trajectory_msgs/msg/JointTrajectory']
         self._point = t['trajectory_msgs/msg/JointTrajectoryPoint']
+        # The fixed-size messages, packed a chunk at a time (cdr.py); /wing/state has one
+        # layout per mode (its string's length moves the numbers after it).
+        self._joints = self._layout(TOPICS[0][1], self._joint_state_of(JOINTS, True),
+                                    ['f8'] * 18)
+        self._commands = self._layout(TOPICS[1][1], self._joint_state_of(MOTORS, False),
+                                      ['f8'] * 8)
+        self._drives = self._layout(TOPICS[3][1], self._drives_of,
+                                    ['f8'] + 4 * [_kind(f) for f in _DRIVE_ROW])
+        self._wings = {}
 
-    def _stamp(self, t_ns):
-        return self._header(stamp=self._time(sec=int(t_ns // NS), nanosec=int(t_ns % NS)),
-                            frame_id='')
+    def _layout(self, type_name, build, kinds):
+        def message(values):
+            return build(values[0], values[1], values[2:])
+        return Layout(lambda msg: self.store.serialize_cdr(msg, type_name), message,
+                      ['i4', 'u4'] + kinds)
+
+    def _header_of(self, sec, nanosec):
+        return self._header(stamp=self._time(sec=int(sec), nanosec=int(nanosec)), frame_id='')
+
+    def _joint_state_of(self, names, effort):
+        n = len(names)
+
+        def build(sec, nanosec, v):
+            v = np.array(v, dtype=float)
+            return self._joint_state(header=self._header_of(sec, nanosec), name=list(names),
+                                     position=v[:n], velocity=v[n:2 * n],
+                                     effort=v[2 * n:3 * n] if effort else np.zeros(0))
+        return build
+
+    def _drives_of(self, sec, nanosec, v):
+        width = len(_DRIVE_ROW)
+        drives = [self._drive(name=m, **{f: (bool(x) if f in _FLAGS else
+                                               int(x) if f == 'fault' else float(x))
+                                           for f, x in zip(_DRIVE_ROW, v[1 + k * width:])})
+                  for k, m in enumerate(MOTORS)]
+        return self._status(header=self._header_of(sec, nanosec), supply_voltage=float(v[0]),
+                            drives=drives)
+
+    def _wing_layout(self, mode):
+        if mode not in self._wings:
+            width = len(MECHANISM_FIELDS)
+
+            def build(sec, nanosec, v):
+                sides = [self._mechanism(name=side, **{
+                    f: (bool(x) if f in _FLAGS else float(x))
+                    for f, x in zip(MECHANISM_FIELDS, v[i * width:])})
+                    for i, side in enumerate(('front', 'rear'))]
+                return self._wing(header=self._header_of(sec, nanosec), mode=mode,
+                                  front=sides[0], rear=sides[1])
+            self._wings[mode] = self._layout(
+                TOPICS[2][1], build, 2 * [_kind(f) for f in MECHANISM_FIELDS])
+        return self._wings[mode]
 
     def _put(self, topic, type_name, msg, t_ns):
         self.writer.write(topic, bytes(self.store.serialize_cdr(msg, type_name)), int(t_ns))
 
+    def _put_all(self, topic, t, messages):
+        write = self.writer.write
+        for t_ns, data in zip(t.tolist(), messages):
+            write(topic, data, t_ns)
+
     def write(self, chunk):
-        """Write one ``Chunk`` (in stamp order per topic)."""
+        """Write one ``Chunk`` (in stamp order per topic); a checkpoint of the bag after it."""
         js, cmd, wing, status = (chunk.joint_states, chunk.motor_commands, chunk.wing_state,
                                  chunk.drive_status)
-        joint_type, wing_type = TOPICS[0][1], TOPICS[2][1]
-        empty = np.zeros(0)
-        for i, t in enumerate(js['t'].tolist()):
-            self._put('/joint_states', joint_type, self._joint_state(
-                header=self._stamp(t), name=list(JOINTS), position=js['position'][i],
-                velocity=js['velocity'][i], effort=js['effort'][i]), t)
-        for i, t in enumerate(cmd['t'].tolist()):
-            self._put('/motor_commands', joint_type, self._joint_state(
-                header=self._stamp(t), name=list(MOTORS), position=cmd['position'][i],
-                velocity=cmd['velocity'][i], effort=empty), t)
-        for i, t in enumerate(wing['t'].tolist()):
-            sides = []
-            for side in ('front', 'rear'):
-                row = wing[side][i].tolist()
-                values = {f: (bool(v) if f in ('singular', 'speed_saturated',
-                                               'accel_saturated') else v)
-                          for f, v in zip(MECHANISM_FIELDS, row)}
-                sides.append(self._mechanism(name=side, **values))
-            self._put('/wing/state', wing_type, self._wing(
-                header=self._stamp(t), mode=str(wing['mode'][i]), front=sides[0],
-                rear=sides[1]), t)
-        for i, t in enumerate(status['t'].tolist()):
-            drives = [self._drive(name=m, fault=int(status['fault'][i, k]), **{
-                f: (bool(status[f][i, k]) if f in ('armed', 'current_limited')
-                    else float(status[f][i, k])) for f in DRIVE_FIELDS})
-                for k, m in enumerate(MOTORS)]
-            self._put('/drives/status', TOPICS[3][1], self._status(
-                header=self._stamp(t), supply_voltage=float(status['supply'][i]),
-                drives=drives), t)
+        self._put_all('/joint_states', js['t'], self._joints.pack(
+            _stamps(js['t']) + _columns(js['position'], js['velocity'], js['effort'])))
+        self._put_all('/motor_commands', cmd['t'], self._commands.pack(
+            _stamps(cmd['t']) + _columns(cmd['position'], cmd['velocity'])))
+        messages = [None] * len(wing['t'])
+        for mode in np.unique(wing['mode']).tolist():
+            rows = np.flatnonzero(wing['mode'] == mode)
+            packed = self._wing_layout(mode).pack(
+                _stamps(wing['t'][rows]) + _columns(wing['front'][rows], wing['rear'][rows]))
+            for i, data in zip(rows.tolist(), packed):
+                messages[i] = data
+        self._put_all('/wing/state', wing['t'], messages)
+        per_drive = np.stack([status[f] for f in _DRIVE_ROW], axis=2)     # (s, 4, fields)
+        self._put_all('/drives/status', status['t'], self._drives.pack(
+            _stamps(status['t']) + [status['supply']]
+            + _columns(per_drive.reshape(len(status['t']), -1))))
         for start_ns, window, _ in chunk.windows:
             self._put('/wing/trajectory', TOPICS[4][1], self._window(window), start_ns)
+        self.writer.flush()
 
     def _window(self, window):
         pos, vel, acc = (np.ascontiguousarray(x.T) for x in (
@@ -109,7 +160,7 @@ class BagSink:
                               effort=np.zeros(0),
                               time_from_start=self._duration(sec=o // NS, nanosec=o % NS))
                   for i, o in enumerate(wire_offsets(window))]
-        return self._trajectory(header=self._stamp(window.start_ns), joint_names=list(DOFS),
+        return self._trajectory(header=self._header_of(*divmod(window.start_ns, NS)), joint_names=list(DOFS),
                                 points=points)
 
     def close(self):
@@ -145,3 +196,18 @@ def read_npz(folder):
                 topic, key = name.split('.', 1)
                 out.setdefault(topic, {}).setdefault(key, []).append(data[name])
     return {t: {k: np.concatenate(v) for k, v in keys.items()} for t, keys in out.items()}
+
+
+def _kind(field):
+    return 'u1' if field in _FLAGS or field == 'fault' else 'f8'
+
+
+def _stamps(t_ns):
+    """[sec, nanosec] columns of integer ns stamps."""
+    sec, nanosec = np.divmod(np.asarray(t_ns, dtype=np.int64), NS)
+    return [sec, nanosec]
+
+
+def _columns(*arrays):
+    """The columns of 2-D arrays, side by side."""
+    return [a[:, j] for a in arrays for j in range(a.shape[1])]

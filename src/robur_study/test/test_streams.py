@@ -1,0 +1,98 @@
+"""The MCAP sink: rosbags' CDR byte for byte, and memory that does not grow with the flight."""
+import dataclasses
+import gc
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robur_study import bagarrays
+from robur_study.cdr import Layout
+from robur_study.engine import Inject, Regime, Scenario, fly
+from robur_study.streams import BagSink, typestore
+
+DEMO = {'trajectory_generator': {'flight_speed': 11.0}, 'hw_sim': {'flight_speed': 11.0}}
+
+
+class Keep:
+    """A sink that keeps the chunks."""
+
+    def __init__(self):
+        self.chunks = []
+
+    def write(self, chunk):
+        self.chunks.append(chunk)
+
+    def close(self):
+        pass
+
+
+def test_every_message_of_a_streamed_bag_is_rosbags_cdr_and_the_flights_samples(tmp_path):
+    """Modes change (a regime switch, a trip that disarms) and so does the /wing/state layout."""
+    scenario = Scenario.from_params(DEMO, 1.6, [Regime(0.6, 18.0), Inject(1.2, 'trip',
+                                                                          'motor_2')])
+    fly(scenario, stream_to=tmp_path / 'bag', chunk_ticks=300)
+    from rosbags.highlevel import AnyReader
+    store, counts, modes = typestore(), {}, set()
+    with AnyReader([Path(tmp_path / 'bag')]) as reader:
+        for conn, _, raw in reader.messages():
+            msg = store.deserialize_cdr(raw, conn.msgtype)
+            assert bytes(store.serialize_cdr(msg, conn.msgtype)) == bytes(raw), conn.topic
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic == '/wing/state':
+                modes.add(msg.mode)
+    assert counts['/joint_states'] == 1601 and counts['/drives/status'] == 161, counts
+    assert len(modes) >= 2, modes
+    bag, memory = bagarrays.read(tmp_path / 'bag'), fly(scenario)
+    for topic in ('joint_states', 'motor_commands', 'wing_state', 'drive_status'):
+        a, b = getattr(bag, topic), getattr(memory, topic)
+        assert np.array_equal(a['t'], b['t']), topic
+        assert bagarrays.first_difference(a, b, [k for k in b if k not in ('t', 'mode')]) \
+            is None, topic
+    assert np.array_equal(bag.wing_state['mode'], memory.wing_state['mode'])
+    assert (bag.drive_status['fault'] != 0).any()
+
+
+def _shifted(chunk, offset_ns):
+    def shift(arrays):
+        return dict(arrays, t=arrays['t'] + offset_ns)
+    return dataclasses.replace(chunk, joint_states=shift(chunk.joint_states),
+                               motor_commands=shift(chunk.motor_commands),
+                               wing_state=shift(chunk.wing_state),
+                               drive_status=shift(chunk.drive_status))
+
+
+def test_a_bag_sink_keeps_no_more_memory_after_20_more_chunks(tmp_path):
+    """Python-allocated bytes still held after each chunk: a bag's summary (one chunk index
+    per MCAP chunk) may grow by about 1 kB a chunk; 8 bytes kept per message (930 a chunk), or
+    data waiting for a wall-clock checkpoint, would be more."""
+    keep = Keep()
+    fly(Scenario.from_params(DEMO, 0.3), stream_to=keep, chunk_ticks=300)
+    chunk = keep.chunks[0]
+    assert len(chunk.joint_states['t']) == 300
+    sink = BagSink(tmp_path / 'bag')
+    held = []
+    tracemalloc.start()
+    try:
+        for i in range(25):
+            sink.write(_shifted(chunk, i * 300_000_000))
+            gc.collect()
+            held.append(tracemalloc.get_traced_memory()[0])
+    finally:
+        tracemalloc.stop()
+        sink.close()
+    growth = (held[-1] - held[4]) / 20
+    print(f'bytes held after chunk 5: {held[4]}, growth per chunk after it: {growth:.0f}')
+    assert growth < 1500, held
+    assert bagarrays.read(tmp_path / 'bag').joint_states['t'][-1] == 7_499_000_000
+
+
+def test_a_layout_refuses_a_number_without_a_fixed_offset():
+    store = typestore()
+    String = store.types['std_msgs/msg/String']
+
+    def serialize(msg):
+        return store.serialize_cdr(msg, 'std_msgs/msg/String')
+    with pytest.raises(ValueError, match='value 0'):
+        Layout(serialize, lambda v: String(data=repr(v[0])), ['f8'])
