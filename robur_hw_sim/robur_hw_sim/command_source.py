@@ -11,16 +11,12 @@ through rclpy but never given to an executor, from which ``rcl_take_serialized_m
 node's own (raw) subscription is the wake-up: ``take(raw)`` hands out every message the tap
 holds, in order, with its publisher's GID; both receive every message, so the message that
 woke the node is among them (waited for briefly, else handed out as it is, GID unknown).
-
-``CommandSource`` is what a drive node (hw_sim, the CiA 402 bridge) builds on it: the
-subscription, the tap, and the lock onto one publisher — the one the drives were armed under.
 """
 import ctypes
 import time
 
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import QoSProfile
-from rclpy.serialization import deserialize_message
 from rclpy.type_support import check_is_valid_msg_type
 
 GID_SIZE = 16           # RMW_GID_STORAGE_SIZE of ROS 2 Jazzy
@@ -140,34 +136,27 @@ class PublisherTap:
             self._rcutils.rcutils_uint8_array_fini(ctypes.byref(self._buffer))
 
 
-class CommandSource:
-    """A drive node's command topic, its messages handed to ``callback(msg, gid)``, and the
-    one publisher the armed drives follow.
+class SourceLock:
+    """The one publisher of a drive node's command topic that the armed drives follow: the
+    one they were armed under (hw_sim, the CiA 402 bridge; the GIDs from a ``PublisherTap``).
 
     ``follows(gid, armed)`` tells whether a command is to be obeyed: disarmed, any is; armed,
     only the publisher the drives were armed under (``arm()`` locks onto the publisher of the
-    last command taken, ``taken(gid)``; with none yet, the first one seen while armed).
+    last command taken, ``taken(gid)``; with none yet, onto the first one seen armed).
     Another publisher's command is rejected, counted in ``counters['foreign_commands']`` and
     logged; once the followed publisher has left the graph (a restarted controller), the lock
     passes to the next one (``counters['command_source_changes']``). ``report(values)`` puts
     the rejections since the last report into a /diagnostics status.
     """
 
-    def __init__(self, node, msg_type, topic, callback, counters, depth=10):
-        self._node, self._msg_type, self._topic = node, msg_type, topic
-        self._callback, self.counters = callback, counters
+    def __init__(self, node, topic, counters):
+        self._node, self._topic, self.counters = node, topic, counters
         counters.setdefault('foreign_commands', 0)
         counters.setdefault('command_source_changes', 0)
-        node.create_subscription(msg_type, topic, self._on_raw, depth, raw=True)
-        self.tap = PublisherTap(node, msg_type, topic, QoSProfile(depth=depth))
         self.source = None      # publisher of the last command taken
         self.locked = None      # the one followed while armed
-        self.foreign = None     # the last rejected one
+        self.foreign = None     # the last one rejected
         self._reported = 0      # foreign_commands at the last report
-
-    def _on_raw(self, raw):
-        for data, gid in self.tap.take(raw):
-            self._callback(deserialize_message(data, self._msg_type), gid)
 
     def taken(self, gid):
         self.source = gid
@@ -177,7 +166,8 @@ class CommandSource:
 
     def follows(self, gid, armed):
         """Whether the drives obey a command from ``gid`` (None: the tap missed it, or no tap:
-        nothing tells the publishers apart)."""
+        nothing tells the publishers apart). A rejected one neither moves the drives nor
+        closes a lockstep tick."""
         if not armed:
             self.locked = None
             return True
@@ -215,6 +205,3 @@ class CommandSource:
         values['command_source'] = gid_hex(self.locked)
         values['foreign_source'] = gid_hex(self.foreign)
         return f'{foreign} {self._topic} from a second publisher rejected since the last report'
-
-    def destroy(self):
-        self.tap.destroy()

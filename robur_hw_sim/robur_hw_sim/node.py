@@ -24,7 +24,7 @@ once every subscriber is matched. ``launch_ramp``: still air until the first arm
 then the flight speed ramps up (``robur_hw_sim.launch``).
 
 One command source: armed, the node follows the /motor_commands publisher it was armed
-under (its GID, ``robur_hw_sim.command_source.CommandSource``); another publisher's commands are
+under (its GID, ``robur_hw_sim.command_source.SourceLock``); another publisher's commands are
 rejected, counted (``foreign_commands``) and reported as an ERROR on /diagnostics; once the
 followed one has left the graph, the next one is followed (``command_source_changes``).
 """
@@ -43,6 +43,8 @@ from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message
 from robur_msgs.msg import DriveStatus, DrivesStatus
 from robur_msgs.srv import InjectFault
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -50,7 +52,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
 from robur_hw_sim import jit
-from robur_hw_sim.command_source import CommandSource
+from robur_hw_sim.command_source import PublisherTap, SourceLock
 from robur_hw_sim.aero import WingAero, regime_pitch
 from robur_hw_sim.config import (GROUPS, TOP, StartupError,  # noqa: F401 (StartupError: API)
                                  _group_parameters, build_models)
@@ -103,9 +105,12 @@ class HwSimNode(Node):
         self.pub_status = self.create_publisher(DrivesStatus, '/drives/status', TELEMETRY_DEPTH)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', 10) if self.sim_time else None
+        # Raw: the tap hands out the commands with their publishers (command_source.py).
+        self.create_subscription(JointState, '/motor_commands', self._on_command_raw, 10,
+                                 raw=True)
         # One command source: the publisher the drives were armed under (command_source.py).
-        self.commands = CommandSource(self, JointState, '/motor_commands', self._on_command,
-                                      self.counters)
+        self.tap = PublisherTap(self, JointState, '/motor_commands', QoSProfile(depth=10))
+        self.command_source = SourceLock(self, '/motor_commands', self.counters)
         self.create_service(SetBool, '~/arm', self._on_arm)
         self.create_service(InjectFault, '~/inject_fault', self._on_inject)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -191,6 +196,10 @@ class HwSimNode(Node):
         """Setpoints [(u, u̇, τ)] × 4 from a command, or None (rejected)."""
         return parse_setpoints(self.plant, msg.name, msg.position, msg.velocity, msg.effort)
 
+    def _on_command_raw(self, raw):
+        for data, gid in self.tap.take(raw):
+            self._on_command(deserialize_message(data, JointState), gid)
+
     def _on_command(self, msg, gid):
         if self.run_until_ns is not None and self._held():
             self.held_command = (msg, gid)     # served when run_until is raised
@@ -201,12 +210,12 @@ class HwSimNode(Node):
             self.get_logger().warning('rejected /motor_commands (unknown joint, NaN/inf or '
                                       'inconsistent lengths); last valid setpoint kept',
                                       throttle_duration_sec=1.0)
-        if not self.commands.follows(gid, self.supervisor.armed):
+        if not self.command_source.follows(gid, self.supervisor.armed):
             return
         valid = setpoints is not None and self._in_range(setpoints)
         if not self.sim_time:
             if valid:
-                self.commands.taken(gid)
+                self.command_source.taken(gid)
                 self.supervisor.command(setpoints, self.plant.t)
             return
         stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
@@ -223,7 +232,7 @@ class HwSimNode(Node):
             self.counters['stale_commands' if stamp < now else 'future_commands'] += 1
             return
         self.started = True
-        self.commands.taken(gid)
+        self.command_source.taken(gid)
         self._auto_arm()    # before the tick's command, which the armed drives then follow
         self.supervisor.command(setpoints, self.plant.t)
         self._advance()
@@ -335,7 +344,7 @@ class HwSimNode(Node):
                       faults=','.join(Fault(f).name for f in sup.faults))
         level = DiagnosticStatus.OK
         message = 'armed' if sup.armed else 'disarmed'
-        foreign = self.commands.report(values)
+        foreign = self.command_source.report(values)
         if any(sup.faults):
             level = DiagnosticStatus.ERROR
         elif self.counters['rejected_commands'] or self.counters['rejected_out_of_range'] \
@@ -353,7 +362,7 @@ class HwSimNode(Node):
         self.pub_diag.publish(msg)
 
     def destroy_node(self):
-        self.commands.destroy()
+        self.tap.destroy()
         super().destroy_node()
 
     # -- services --------------------------------------------------------------------
@@ -366,7 +375,7 @@ class HwSimNode(Node):
         success, message = self.supervisor.arm(on, self.plant.t)
         if success and on:
             self.launch.armed(self.plant.t)
-            self.commands.arm()
+            self.command_source.arm()
         self.get_logger().info(f'arm({on}) at t = {self.plant.t:.3f} s: {message}')
         return success, message
 

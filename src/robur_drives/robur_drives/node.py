@@ -17,7 +17,7 @@ wall seconds without the command, counted). ``sim_time: false`` (real drives): S
 wall timer every ``control_period`` with the newest valid command.
 
 One command source, as hw_sim: armed, the bridge follows the /motor_commands publisher it was
-armed under (its GID, ``robur_hw_sim.command_source.CommandSource``); another publisher's
+armed under (its GID: ``robur_hw_sim.command_source``'s tap and lock); another publisher's
 commands are rejected (they neither reach the drives nor close a tick), counted
 (``foreign_commands``) and reported as an ERROR on /diagnostics; once the followed one has left
 the graph, the next one is followed (``command_source_changes``). No DriveStatus fault code is
@@ -33,6 +33,8 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.serialization import deserialize_message
 from robur_msgs.msg import DriveStatus, DrivesStatus
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
@@ -42,7 +44,7 @@ from robur_control.shell import run_node
 from robur_drives.config import MOTORS, PARAMETERS, StartupError, build_config
 from robur_drives.master import DriveBus
 from robur_drives.wing import WingAngles
-from robur_hw_sim.command_source import CommandSource
+from robur_hw_sim.command_source import PublisherTap, SourceLock
 
 JOINTS = MOTORS + ('dihedral', 'shoulder_incidence')
 NS = 1_000_000_000
@@ -102,8 +104,11 @@ class BridgeNode(Node):
         self.pub_status = self.create_publisher(DrivesStatus, '/drives/status', TELEMETRY_DEPTH)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', 10) if self.sim_time else None
-        self.commands = CommandSource(self, JointState, '/motor_commands', self._on_command,
-                                      self.counters)
+        # Raw: the tap hands out the commands with their publishers' GIDs (command_source.py).
+        self.create_subscription(JointState, '/motor_commands', self._on_command_raw, 10,
+                                 raw=True)
+        self.tap = PublisherTap(self, JointState, '/motor_commands', QoSProfile(depth=10))
+        self.command_source = SourceLock(self, '/motor_commands', self.counters)
         self.create_service(SetBool, '~/arm', self._on_arm)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.last_advance = time.monotonic_ns()
@@ -139,10 +144,14 @@ class BridgeNode(Node):
         self.bus.close()
 
     def destroy_node(self):
-        self.commands.destroy()
+        self.tap.destroy()
         super().destroy_node()
 
     # -- commands and time ---------------------------------------------------------------
+
+    def _on_command_raw(self, raw):
+        for data, gid in self.tap.take(raw):
+            self._on_command(deserialize_message(data, JointState), gid)
 
     def _on_command(self, msg, gid):
         previous = self.setpoints or [(m.position, 0.0, 0.0) for m in self.bus.motors]
@@ -152,12 +161,12 @@ class BridgeNode(Node):
             self.get_logger().warning('rejected /motor_commands (unknown joint, NaN/inf or '
                                       'inconsistent lengths); last valid setpoint kept',
                                       throttle_duration_sec=1.0)
-        if not self.commands.follows(gid, self.bus.armed):
+        if not self.command_source.follows(gid, self.bus.armed):
             return
         if not self.sim_time:
             if setpoints is not None:
                 self.setpoints, self.last_command_tick = setpoints, self.tick
-                self.commands.taken(gid)
+                self.command_source.taken(gid)
             return
         stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
         now = self.tick * self.period_ns
@@ -167,7 +176,7 @@ class BridgeNode(Node):
             return
         if setpoints is not None:
             self.setpoints, self.last_command_tick = setpoints, self.tick
-            self.commands.taken(gid)
+            self.command_source.taken(gid)
         self.started = True
         self._advance()
 
@@ -268,7 +277,7 @@ class BridgeNode(Node):
         if not errors and self.counters['rejected_commands']:
             level = DiagnosticStatus.WARN
         message = errors[0] if errors else ('armed' if bus.armed else 'disarmed')
-        foreign = self.commands.report(values)
+        foreign = self.command_source.report(values)
         if foreign:
             level = DiagnosticStatus.ERROR
             message += f'; {foreign}'
@@ -285,7 +294,7 @@ class BridgeNode(Node):
     def _on_arm(self, request, response):
         response.success, response.message = self.bus.arm(bool(request.data))
         if response.success and request.data:
-            self.commands.arm()
+            self.command_source.arm()
         self.get_logger().info(f'arm({request.data}): {response.message}')
         return response
 
