@@ -15,7 +15,8 @@ run (a shared 2-core machine makes absolute numbers soft):
 - memory: resident set of a fresh process (after its imports) at every chunk of a short and
   a 20× longer flight, streamed to .npz chunks and to an MCAP bag (flat: the samples go to
   the file; and from the middle to the end of the long flight), and at the end of the same
-  flights kept in memory (grows: the arrays), with the wall time of the streamed flights.
+  flights kept in memory (grows: the arrays);
+- streaming to an MCAP bag beside streaming to .npz: sim s / wall s, interleaved flights.
 
 ``python bench/bench_engine.py --quick`` runs shorter flights.
 """
@@ -40,6 +41,21 @@ def engine_rate(seconds):
     from robur_study.engine import Scenario, fly
     flight = fly(Scenario.from_params(DEMO, seconds))
     return flight.real_time_factor, flight
+
+
+def stream_rates(seconds):
+    """(sim s / wall s streaming an MCAP bag, the same streaming .npz): best of 2, the two
+    interleaved in this process (a loaded machine shifts both alike)."""
+    from robur_study.engine import Scenario, fly
+    from robur_study.streams import BagSink, NpzSink
+    scenario = Scenario.from_params(DEMO, seconds)
+    best = {'bag': 0.0, 'npz': 0.0}
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(2):
+            for mode, sink in (('bag', BagSink), ('npz', NpzSink)):
+                flight = fly(scenario, stream_to=sink(os.path.join(tmp, f'{mode}{i}')))
+                best[mode] = max(best[mode], flight.real_time_factor)
+    return best['bag'], best['npz']
 
 
 def setup_cost():
@@ -99,7 +115,7 @@ def breakdown(seconds):
 
 
 _CHILD = '''
-import json, os, sys, time
+import json, os, sys
 from robur_study.engine import Scenario, fly
 from robur_study.streams import BagSink, NpzSink
 PAGE = os.sysconf('SC_PAGE_SIZE') / 2**20
@@ -128,25 +144,23 @@ scenario = Scenario.from_params({demo!r}, seconds)
 fly(Scenario.from_params({demo!r}, 0.01))          # imports, kernel load: not the flight's
 sink = {{'npz': lambda: Probe(NpzSink(path)), 'bag': lambda: Probe(BagSink(path)),
         'memory': lambda: None}}[mode]()
-start = time.perf_counter()
-flight = fly(scenario, stream_to=sink)
-wall = time.perf_counter() - start
-rss = max(sink.peaks[-1], rss_mb()) if sink else rss_mb()   # in memory: the result holds them
+flight = fly(scenario, stream_to=sink)     # (kept: in memory, the result holds the arrays)
+rss = max(sink.peaks[-1], rss_mb()) if sink else rss_mb()
 mid = sink.peaks[len(sink.peaks) // 2] if sink else rss     # the peak up to the middle chunk
-print(json.dumps({{'rss_mb': rss, 'mid_mb': mid, 'wall': wall,
+print(json.dumps({{'rss_mb': rss, 'mid_mb': mid,
                   'rclpy': any(m.startswith('rclpy') for m in sys.modules)}}))
 '''
 
 
 def peak_rss(mode, seconds):
-    """(RSS MB during/after the flight, wall s of the flight, rclpy imported, RSS MB up to
-    its middle chunk) of a fresh process flying it."""
+    """(RSS MB during/after the flight, RSS MB up to its middle chunk, rclpy imported) of a
+    fresh process flying it."""
     with tempfile.TemporaryDirectory() as tmp:
         out = subprocess.run([sys.executable, '-c', _CHILD.format(demo=DEMO), mode, str(seconds),
                               os.path.join(tmp, 'out')], capture_output=True, text=True,
                              check=True)
     result = json.loads(out.stdout.strip().splitlines()[-1])
-    return result['rss_mb'], result['wall'], result['rclpy'], result['mid_mb']
+    return result['rss_mb'], result['mid_mb'], result['rclpy']
 
 
 def ros_closed_loop():
@@ -166,6 +180,7 @@ def main():
     plant = max(plant_alone(FLIGHT) for _ in range(2))
     setup = min(setup_cost() for _ in range(3))
     parts = breakdown(FLIGHT / 2)
+    bag_rate, npz_rate = stream_rates(FLIGHT)
     memory = {(mode, s): peak_rss(mode, s) for mode in ('npz', 'bag', 'memory')
               for s in (SHORT, LONG)}
     loop, note = ros_closed_loop()
@@ -183,7 +198,7 @@ def main():
     ]
     for mode, label in (('npz', 'streamed to .npz chunks'), ('bag', 'streamed to an MCAP bag'),
                         ('memory', 'kept in memory (arrays)')):
-        (short, _, r1, _), (long, long_wall, r2, mid) = memory[mode, SHORT], memory[mode, LONG]
+        (short, _, r1), (long, mid, r2) = memory[mode, SHORT], memory[mode, LONG]
         rows.append((f'RSS MB, {label}: {SHORT:g} s -> {LONG:g} s flight',
                      f'{short:.1f} -> {long:.1f}', 'growth', f'{long - short:+.1f} MB',
                      f'{long / short:.2f}', 'flat' if mode != 'memory' else ''))
@@ -192,9 +207,8 @@ def main():
                          f'{mid:.1f} -> {long:.1f}', 'growth', f'{long - mid:+.1f} MB',
                          f'{long / mid:.2f}', 'flat'))
         if mode == 'bag':
-            rows.append(('engine streaming an MCAP bag: sim s / wall s', f'{LONG / long_wall:.1f}x',
-                         'streaming .npz', f'{LONG / memory["npz", LONG][1]:.1f}x',
-                         f'{memory["npz", LONG][1] / long_wall:.2f}', ''))
+            rows.append(('engine streaming an MCAP bag: sim s / wall s', f'{bag_rate:.1f}x',
+                         'streaming .npz', f'{npz_rate:.1f}x', f'{bag_rate / npz_rate:.2f}', ''))
         assert not (r1 or r2), 'the engine imported rclpy'
     report('engine', rows)
     print('\nwhere an engine tick goes (wall µs per 1 ms tick, instrumented flight):')

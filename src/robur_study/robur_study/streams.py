@@ -5,8 +5,8 @@
 same layout, schemas, type hashes and crash-safe checkpoints as ``robur run --record``),
 log time = the sample's stamp. The messages are serialised to CDR by ``rosbags``' typestore
 (its Jazzy types, plus robur_msgs registered from their installed definitions): no rclpy; the
-fixed-size ones a chunk at a time into layouts found from rosbags (``robur_study.cdr``), the
-same bytes. The bag is checkpointed after every chunk (not every wall second, as the
+messages of a chunk at once, into layouts found from rosbags (``robur_study.cdr``: the same
+bytes, a fraction of the time). The bag is checkpointed after every chunk (not every wall second, as the
 recorder does): the sink then holds at most one chunk's bytes, so a flight's memory does not
 grow with its duration or the machine's speed.
 ``NpzSink`` writes each chunk's arrays to ``<folder>/chunk_NNNNNN.npz`` (fast, numpy only);
@@ -68,15 +68,15 @@ class BagSink:
         self._drive = t[_ROBUR[2]]
         self._trajectory = t['trajectory_msgs/msg/JointTrajectory']
         self._point = t['trajectory_msgs/msg/JointTrajectoryPoint']
-        # The fixed-size messages, packed a chunk at a time (cdr.py); /wing/state has one
-        # layout per mode (its string's length moves the numbers after it).
+        # Packed a chunk at a time (cdr.py); /wing/state has one layout per mode (the string's
+        # length moves the numbers after it), /wing/trajectory one per window shape.
         self._joints = self._layout(TOPICS[0][1], self._joint_state_of(JOINTS, True),
-                                    ['f8'] * 18)
+                                    ['f8'] * 3 * len(JOINTS))
         self._commands = self._layout(TOPICS[1][1], self._joint_state_of(MOTORS, False),
-                                      ['f8'] * 8)
+                                      ['f8'] * 2 * len(MOTORS))
         self._drives = self._layout(TOPICS[3][1], self._drives_of,
                                     ['f8'] + 4 * [_kind(f) for f in _DRIVE_ROW])
-        self._wings = {}
+        self._wings, self._windows = {}, {}      # layouts by mode, by window shape
 
     def _layout(self, type_name, build, kinds):
         def message(values):
@@ -121,12 +121,28 @@ class BagSink:
                 TOPICS[2][1], build, 2 * [_kind(f) for f in MECHANISM_FIELDS])
         return self._wings[mode]
 
-    def _put(self, topic, type_name, msg, t_ns):
-        self.writer.write(topic, bytes(self.store.serialize_cdr(msg, type_name)), int(t_ns))
+    def _window_layout(self, shape):
+        if shape not in self._windows:
+            dofs, points = shape
+            width = 3 * dofs + 2
+
+            def build(sec, nanosec, v):
+                def point(b):
+                    return self._point(
+                        positions=np.array(b[:dofs], float),
+                        velocities=np.array(b[dofs:2 * dofs], float),
+                        accelerations=np.array(b[2 * dofs:3 * dofs], float), effort=np.zeros(0),
+                        time_from_start=self._duration(sec=int(b[-2]), nanosec=int(b[-1])))
+                return self._trajectory(
+                    header=self._header_of(sec, nanosec), joint_names=list(DOFS),
+                    points=[point(v[p * width:(p + 1) * width]) for p in range(points)])
+            self._windows[shape] = self._layout(
+                TOPICS[4][1], build, points * (['f8'] * 3 * dofs + ['i4', 'u4']))
+        return self._windows[shape]
 
     def _put_all(self, topic, t, messages):
         write = self.writer.write
-        for t_ns, data in zip(t.tolist(), messages):
+        for t_ns, data in zip(np.asarray(t).tolist(), messages):
             write(topic, data, t_ns)
 
     def write(self, chunk):
@@ -137,31 +153,20 @@ class BagSink:
             _stamps(js['t']) + _columns(js['position'], js['velocity'], js['effort'])))
         self._put_all('/motor_commands', cmd['t'], self._commands.pack(
             _stamps(cmd['t']) + _columns(cmd['position'], cmd['velocity'])))
-        messages = [None] * len(wing['t'])
-        for mode in np.unique(wing['mode']).tolist():
-            rows = np.flatnonzero(wing['mode'] == mode)
-            packed = self._wing_layout(mode).pack(
-                _stamps(wing['t'][rows]) + _columns(wing['front'][rows], wing['rear'][rows]))
-            for i, data in zip(rows.tolist(), packed):
-                messages[i] = data
-        self._put_all('/wing/state', wing['t'], messages)
+        self._put_all('/wing/state', wing['t'], _grouped(
+            wing['mode'].tolist(), self._wing_layout,
+            lambda rows: _stamps(wing['t'][rows]) + _columns(wing['front'][rows],
+                                                             wing['rear'][rows])))
         per_drive = np.stack([status[f] for f in _DRIVE_ROW], axis=2)     # (s, 4, fields)
         self._put_all('/drives/status', status['t'], self._drives.pack(
             _stamps(status['t']) + [status['supply']]
             + _columns(per_drive.reshape(len(status['t']), -1))))
-        for start_ns, window, _ in chunk.windows:
-            self._put('/wing/trajectory', TOPICS[4][1], self._window(window), start_ns)
+        windows = [w for _, w, _ in chunk.windows]
+        starts = [start for start, _, _ in chunk.windows]
+        self._put_all('/wing/trajectory', starts, _grouped(
+            [w.positions.shape for w in windows], self._window_layout,
+            lambda rows: _window_columns([windows[i] for i in rows])))
         self.writer.flush()
-
-    def _window(self, window):
-        pos, vel, acc = (np.ascontiguousarray(x.T) for x in (
-            window.positions, window.velocities, window.accelerations))
-        points = [self._point(positions=pos[i], velocities=vel[i], accelerations=acc[i],
-                              effort=np.zeros(0),
-                              time_from_start=self._duration(sec=o // NS, nanosec=o % NS))
-                  for i, o in enumerate(wire_offsets(window))]
-        return self._trajectory(header=self._header_of(*divmod(window.start_ns, NS)), joint_names=list(DOFS),
-                                points=points)
 
     def close(self):
         self.writer.close()
@@ -200,6 +205,31 @@ def read_npz(folder):
 
 def _kind(field):
     return 'u1' if field in _FLAGS or field == 'fault' else 'f8'
+
+
+def _grouped(keys, layout, columns):
+    """The messages of rows with these ``keys``, in row order, packed with ``layout(key)``
+    per key from ``columns(rows)``."""
+    messages = [None] * len(keys)
+    for key in dict.fromkeys(keys):
+        rows = [i for i, k in enumerate(keys) if k == key]
+        for i, data in zip(rows, layout(key).pack(columns(np.array(rows)))):
+            messages[i] = data
+    return messages
+
+
+def _window_columns(windows):
+    """A window's numbers in the layout's order: its stamp, then per point the positions,
+    velocities and accelerations of each DOF and the point's time from start."""
+    pos, vel, acc = (np.stack([getattr(w, k) for w in windows])          # (n, dofs, points)
+                     for k in ('positions', 'velocities', 'accelerations'))
+    sec, nanosec = np.divmod(np.array([wire_offsets(w) for w in windows], dtype=np.int64), NS)
+    columns = _stamps([w.start_ns for w in windows])
+    for p in range(pos.shape[2]):
+        for values in (pos, vel, acc):
+            columns += [values[:, d, p] for d in range(values.shape[1])]
+        columns += [sec[:, p], nanosec[:, p]]
+    return columns
 
 
 def _stamps(t_ns):
