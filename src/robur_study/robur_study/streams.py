@@ -4,11 +4,11 @@
 /wing/trajectory through the recorder's writer (``robur_bringup.recorder.BagWriter``: the
 same layout, schemas, type hashes and crash-safe checkpoints as ``robur run --record``),
 log time = the sample's stamp. The messages are serialised to CDR by ``rosbags``' typestore
-(its Jazzy types, plus robur_msgs registered from their installed definitions): no rclpy; the
-messages of a chunk at once, into layouts found from rosbags (``robur_study.cdr``: the same
-bytes, a fraction of the time). The bag is checkpointed after every chunk (not every wall second, as the
-recorder does): the sink then holds at most one chunk's bytes, so a flight's memory does not
-grow with its duration or the machine's speed.
+(its Jazzy types, plus robur_msgs registered from their installed definitions): no rclpy; a
+chunk's messages at once, into layouts found from rosbags (``robur_study.cdr``: the same
+bytes, a fraction of the time). The bag is checkpointed after every chunk (not every wall
+second, as the recorder does): the sink then holds at most one chunk's bytes, so a flight's
+memory does not grow with its duration or the machine's speed.
 ``NpzSink`` writes each chunk's arrays to ``<folder>/chunk_NNNNNN.npz`` (fast, numpy only);
 ``read_npz`` joins them again.
 """
