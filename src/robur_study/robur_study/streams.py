@@ -160,7 +160,7 @@ class BagSink:
         per_drive = np.stack([status[f] for f in _DRIVE_ROW], axis=2)     # (s, 4, fields)
         self._put_all('/drives/status', status['t'], self._drives.pack(
             _stamps(status['t']) + [status['supply']]
-            + _columns(per_drive.reshape(len(status['t']), -1))))
+            + _columns(per_drive.reshape(len(status['t']), 4 * len(_DRIVE_ROW)))))
         windows = [w for _, w, _ in chunk.windows]
         starts = [start for start, _, _ in chunk.windows]
         self._put_all('/wing/trajectory', starts, _grouped(

@@ -54,6 +54,15 @@ def test_every_message_of_a_streamed_bag_is_rosbags_cdr_and_the_flights_samples(
     assert (bag.drive_status['fault'] != 0).any()
 
 
+def test_a_chunk_of_one_joint_state_alone_is_written(tmp_path):
+    """The last chunk (tick 305): a joint state, no command, wing state or status."""
+    fly(Scenario.from_params(DEMO, 0.305), stream_to=tmp_path / 'bag', chunk_ticks=305)
+    bag, memory = bagarrays.read(tmp_path / 'bag'), fly(Scenario.from_params(DEMO, 0.305))
+    for topic in ('joint_states', 'motor_commands', 'wing_state', 'drive_status'):
+        assert np.array_equal(getattr(bag, topic)['t'], getattr(memory, topic)['t']), topic
+    assert bag.joint_states['t'][-1] == 305_000_000
+
+
 def _shifted(chunk, offset_ns):
     def shift(arrays):
         return dict(arrays, t=arrays['t'] + offset_ns)
