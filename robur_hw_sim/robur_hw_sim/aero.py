@@ -38,7 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robur_hw_sim.jit import compiled
+from robur_hw_sim.jit import compiled, jitable
 
 G = 9.81
 PLANFORMS = ('elliptic', 'rectangular')
@@ -163,6 +163,7 @@ class WingAero:
             (math.pi / 16.0) * p.air_density * self.flight_speed * incidence_dot, theta, theta_dot)
 
 
+@jitable
 def strip_loads(strips, speed, beta, half_rho, k_induced, stall, width, slope, cd0, pitch_axis,
                 damp, theta, theta_dot):
     """``WingAero.loads`` over the strips (r, c dr, r c dr, c² dr, c³ dr): ``coefficients``

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 from robur_hw_sim.drive import ACTIVE, HOLD, OFF
+from robur_hw_sim.kernel import ENC, LIMITED, MODE, T_CMD, U_CMD, U_HOLD, W_CMD, W_EST
 
 
 class Fault(enum.IntEnum):
@@ -92,15 +93,18 @@ class Supervisor:
         name the cause instead of the watchdog that rejected commands would starve.
         """
         bound = self.params.following_error
+        rows = self.plant.supervision_state()[0]
         for k, (drive, (u, w, _)) in enumerate(zip(self.plant.drives, setpoints)):
-            if drive.mode != ACTIVE:
+            row = rows[k]
+            if row[MODE] != ACTIVE:
                 continue
             if abs(w) > drive.max_speed * (1.0 + self.params.speed_margin):
                 return k, f'|velocity| {abs(w):.6g} rad/s above the drive limit ' \
                           f'{drive.max_speed:g} rad/s (+{self.params.speed_margin:.0%})'
-            if abs(u - drive.enc) > bound and abs(u - self._target(drive, t)) > bound:
+            enc = row[ENC]
+            if abs(u - enc) > bound and abs(u - _target(row, t)) > bound:
                 return k, f'position {u:.6g} rad steps more than {bound:g} rad from the ' \
-                          f'encoder {drive.enc:.6g} rad'
+                          f'encoder {enc:.6g} rad'
         return None
 
     def arm(self, on, t):
@@ -198,32 +202,34 @@ class Supervisor:
             for k in range(4):
                 if self.faults[k] != Fault.UNDER_VOLTAGE:
                     self._trip(k, Fault.UNDER_VOLTAGE)
+        rows, temperature = plant.supervision_state()
+        trip = plant.params.thermal.trip
         for k, drive in enumerate(plant.drives):
-            if drive.mode == OFF:
+            row = rows[k]
+            mode = row[MODE]
+            if mode == OFF:
                 continue
-            if plant.temperature[k] >= plant.params.thermal.trip:
+            active = mode == ACTIVE
+            if temperature[k] >= trip:
                 self._trip(k, Fault.OVER_TEMPERATURE)
             elif drive.missed >= p.encoder_missed:
                 self._trip(k, Fault.ENCODER)
             # A holding drive is bounded on purpose (hold_current): a load beyond it back-drives
             # the linkage to where it carries the load itself, and the thermal trip still holds.
-            elif self._held(self._limited_since, k, drive.limited and drive.mode == ACTIVE, t,
+            elif self._held(self._limited_since, k, row[LIMITED] and active, t,
                             p.overcurrent_time):
                 self._trip(k, Fault.OVER_CURRENT)
-            elif self._held(self._lagging_since, k, drive.mode == ACTIVE and self._lagging(drive, t),
+            elif self._held(self._lagging_since, k, active and self._lagging(row, t),
                             t, p.stuck_time):
                 self._trip(k, Fault.STUCK)
+            else:
+                continue
+            rows, temperature = plant.supervision_state()   # a trip changed the drives' modes
 
-    @staticmethod
-    def _target(drive, t):
-        """The position drive is told to be at, time t (its setpoint extrapolated, or the hold)."""
-        if drive.mode == ACTIVE:
-            return drive.u_cmd + drive.w_cmd * (t - drive.t_cmd)
-        return drive.u_hold
-
-    def _lagging(self, drive, t):
-        return (abs(self._target(drive, t) - drive.enc) > self.params.following_error
-                and abs(drive.w_est) < self.params.stuck_speed)
+    def _lagging(self, row, t):
+        """A drive's (``Plant.supervision_state`` row) encoder far from its target, and slow."""
+        return (abs(_target(row, t) - row[ENC]) > self.params.following_error
+                and abs(row[W_EST]) < self.params.stuck_speed)
 
     @staticmethod
     def _held(since, k, condition, t, duration):
@@ -234,3 +240,11 @@ class Supervisor:
         if since[k] is None:
             since[k] = t
         return t - since[k] >= duration
+
+
+def _target(row, t):
+    """The position a drive (its ``Plant.supervision_state`` row) is told to be at, time t:
+    its setpoint extrapolated, or the hold."""
+    if row[MODE] == ACTIVE:
+        return row[U_CMD] + row[W_CMD] * (t - row[T_CMD])
+    return row[U_HOLD]

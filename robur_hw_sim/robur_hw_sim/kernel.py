@@ -1,29 +1,38 @@
 """The plant's hot loop compiled: n physics steps of the usual (uncoupled, rigid-belt) plant.
 
-``Drive.step`` and ``Plant._mechanism_step`` (their docstrings hold the physics) over flat
-float arrays, through the same plain helpers (``drive.loop_voltage`` and ``current_step``,
-``linkage.kick_drift``, ``half_kick``, ``mass_inverse``, ``theta_derivatives``: ``jit.jitable``),
-so that numba compiles it to machine code: CPython spends ~13 µs on a physics step, the
-compiled loop well under one.
+``Drive.step``, ``Plant._update_aero``, ``Plant._mechanism_step`` and ``Plant.update_thermal``
+(their docstrings hold the physics) over flat float arrays, through the same plain helpers
+(``drive.loop_voltage`` and ``current_step``, ``aero.strip_loads``, ``linkage.kick_drift``,
+``half_kick``, ``mass_inverse``, ``theta_derivatives``, ``thermal.winding_step``:
+``jit.jitable``), so that numba compiles it to machine code: CPython spends ~13 µs on a
+physics step, the compiled loop well under one.
 ``Plant.advance`` uses it when nothing needs the reference path (no encoder noise or
 dropout, no stuck rotor, no compliant belt, uncoupled gear); the tests hold the two paths
 against each other. Without numba, ``advance_steps`` is None and the plant runs its
-reference path.
+reference path. Between runs the arrays are the plant's state (``Plant`` docstring).
 
 Arrays (columns named below): ``s`` the plant state, ``ds`` one row of state per drive,
 ``dk`` one row of step constants per drive (``Drive.k``), ``mc`` one row per mechanism
-(``Plant._mconst``), ``abl`` the geometry (a, b, L).
+(``Plant._mconst``), ``abl`` the geometry (a, b, L), ``ac`` the aerodynamic constants
+(``A_*``, the flight speed among them), ``strips`` the wing's strips (``WingAero``),
+``tc`` the thermal constants (ambient, resistance, capacity).
 """
 import math
 
+from robur_hw_sim.aero import strip_loads
 from robur_hw_sim.drive import ACTIVE, OFF, current_step, loop_voltage
 from robur_hw_sim.jit import compiled, jitable
 from robur_hw_sim.linkage import half_kick, kick_drift, mass_inverse, theta_derivatives
+from robur_hw_sim.thermal import winding_step
 
 # Plant state s: q, p, v (α_f, ϕ_f, α_r, ϕ_r), kinematics (θ, Jα, Jϕ, θαα, θαϕ, θϕϕ)
-# and A⁻¹ (i11, i12, i22) per mechanism, motor angles and speeds, θ̇, held aero torques.
+# and A⁻¹ (i11, i12, i22) per mechanism, motor angles and speeds, θ̇, held aero torques,
+# two energies, the aero loads (``Plant.aero_out``), winding temperatures and copper marks.
 Q, P, V, KIN, CONF, U, U_DOT, THETA_DOT, Q_THETA = 0, 4, 8, 12, 24, 30, 34, 38, 40
-E_FRICTION, E_AERO = 42, 43
+E_FRICTION, E_AERO, AERO_OUT, TEMPERATURE, COPPER_MARK, S_SIZE = 42, 43, 44, 48, 52, 56
+# ac: flight speed, mean pitch, the strip loop's constants, π/16 ρ, the incidence gear.
+(A_SPEED, A_MEAN_PITCH, A_HALF_RHO, A_K_INDUCED, A_STALL, A_WIDTH, A_SLOPE, A_CD0,
+ A_PITCH_AXIS, A_DAMP, A_KF, A_KR, A_SIZE) = range(13)
 
 # One drive's state; those before I are inputs only (``Plant._unpack`` reads the rest back).
 DRIVE_FIELDS = ('mode', 'u_cmd', 'w_cmd', 't_cmd', 'tau_cmd', 'u_hold', 'limit', 'hold', 'bus',
@@ -104,14 +113,33 @@ def _mechanism_step(s, m, c, abl, tau1, tau2):
     s[U_DOT + i], s[U_DOT + j] = v0 - td - v1, v0 + td + v1
 
 
-def _advance_steps(n, steps, s, ds, dk, mc, abl):
-    """n physics steps from step count ``steps`` (``Plant.step``'s bookkeeping included)."""
+@jitable
+def _aero_step(s, ac, strips):
+    """``Plant._update_aero`` (rigid belt): the held torques and loads from the present state."""
+    kf, kr, speed = ac[A_KF], ac[A_KR], ac[A_SPEED]
+    incidence = kf * s[KIN] + kr * s[KIN + 6]
+    incidence_dot = kf * s[THETA_DOT] + kr * s[THETA_DOT + 1]
+    flap, pitch, normal, thrust = strip_loads(
+        strips, speed, ac[A_MEAN_PITCH] + incidence, ac[A_HALF_RHO], ac[A_K_INDUCED],
+        ac[A_STALL], ac[A_WIDTH], ac[A_SLOPE], ac[A_CD0], ac[A_PITCH_AXIS],
+        ac[A_DAMP] * speed * incidence_dot, s[KIN], s[THETA_DOT])
+    s[Q_THETA] = 2.0 * (flap + kf * pitch)
+    s[Q_THETA + 1] = 2.0 * kr * pitch
+    s[AERO_OUT], s[AERO_OUT + 1] = 2.0 * flap, 2.0 * pitch
+    s[AERO_OUT + 2], s[AERO_OUT + 3] = 2.0 * normal, 2.0 * thrust
+
+
+def _advance_steps(n, steps, aero_every, s, ds, dk, mc, abl, ac, strips, tc):
+    """n physics steps from step count ``steps`` (``Plant.step``'s bookkeeping included),
+    the aerodynamics every ``aero_every`` steps (0: none), then the thermal update."""
     h = mc[0, 0]
     tau = [0.0, 0.0, 0.0, 0.0]
     for step in range(steps, steps + n):
         t = step * h
         for k in range(4):
             tau[k] = _drive_step(ds[k], dk[k], s[U + k], s[U_DOT + k], t)
+        if aero_every > 0 and step % aero_every == 0:
+            _aero_step(s, ac, strips)
         theta_f, theta_r = s[KIN], s[KIN + 6]
         u0, u1, u2, u3 = s[U], s[U + 1], s[U + 2], s[U + 3]
         _mechanism_step(s, 0, mc[0], abl, tau[0], tau[1])
@@ -119,6 +147,11 @@ def _advance_steps(n, steps, s, ds, dk, mc, abl):
         s[E_FRICTION] += (ds[0, LOSS] * (s[U] - u0) + ds[1, LOSS] * (s[U + 1] - u1)
                           + ds[2, LOSS] * (s[U + 2] - u2) + ds[3, LOSS] * (s[U + 3] - u3))
         s[E_AERO] -= s[Q_THETA] * (s[KIN] - theta_f) + s[Q_THETA + 1] * (s[KIN + 6] - theta_r)
+    dt = n * h
+    for k in range(4):
+        s[TEMPERATURE + k] = winding_step(tc[0], tc[1], tc[2], s[TEMPERATURE + k],
+                                          ds[k, E_COPPER] - s[COPPER_MARK + k], dt)
+        s[COPPER_MARK + k] = ds[k, E_COPPER]
 
 
 advance_steps = compiled(_advance_steps)

@@ -25,6 +25,17 @@ Aerodynamics may be evaluated every ``aero_every`` physics steps (default 10, th
 1 kHz control rate): the moments are held in between, and their work is still
 booked per step as Q_θ·Δθ, so the balance stays exact in form; the tests show the
 aero work changes < 1% against evaluating every step.
+
+Where the state lives: in the usual (compiled) path it stays in the kernel's arrays
+``_s``/``_ds`` between ticks (``kernel``), with no copy into Python per tick; the plant is
+then a ``_LivePlant`` and its drives ``_LiveDrive`` objects (the same classes with the state
+attributes as properties). The per-tick readers (``readout``, ``Supervisor``, the study's
+figures) read the arrays through ``supervision_state``, ``state_lists`` and
+``torques_speeds``; a drive's fields read and write its row; the first read of any other
+state attribute (q, kin, u, temperature, ...) copies the arrays back into the plain
+attributes and makes the plant a plain ``Plant`` again, as the reference path does before
+its steps; the next compiled step copies them into fresh arrays. Either way one copy of the
+state is the truth, and both paths compute the same numbers.
 """
 import math
 import operator
@@ -46,7 +57,10 @@ from robur_hw_sim.thermal import ThermalParams, winding_temperature
 
 HALF_PI = 0.5 * math.pi
 _DRIVE_STATE = operator.attrgetter(*kernel.DRIVE_FIELDS)     # one drive's row of kernel state
-_PACKED = kernel.E_AERO + 1 + 4 * len(kernel.DRIVE_FIELDS)   # s and ds, flat
+_PACKED = kernel.S_SIZE + 4 * len(kernel.DRIVE_FIELDS)        # s and ds, flat
+# The plant's attributes the kernel's s holds (``_to_arrays``/``_to_python``).
+_ARRAY_STATE = ('q', 'p', 'v', 'kin', 'conf', 'u', 'u_dot', 'theta_dot', 'q_theta', 'e_friction',
+                'e_aero', 'aero_out', 'temperature', '_copper_mark')
 _BAUMGARTE = 0.2    # fraction of a stuck rotor's position drift removed per step
 
 
@@ -135,10 +149,14 @@ class Plant:
         self.e_magnetic0 = 0.0
         self.compiled = params.compiled and kernel.advance_steps is not None
         if self.compiled:
+            tp = params.thermal
             self._kernel_constants = (np.array([d.k for d in self.drives]),
                                       np.array(self._mconst), np.array(self._abl))
+            self._thermal_constants = np.array([tp.ambient, tp.resistance, tp.capacity])
+            self._aero_wing, self._aero_constants, self._strips = None, None, None
             # Compile (or load the cache) now, not mid-run; zero steps change nothing.
-            kernel.advance_steps(0, 0, *self._pack(), *self._kernel_constants)
+            kernel.advance_steps(0, 0, 0, *self._packed(), *self._kernel_constants,
+                                 *self._aero_arrays(), self._thermal_constants)
 
     # -- configuration-dependent algebra ---------------------------------------------
 
@@ -439,57 +457,121 @@ class Plant:
                 usual = False
                 break
         if usual:
+            if not self.live:
+                self._to_arrays()
             self._advance_compiled(n)
         else:
+            if self.live:
+                self._to_python()
             step = self.step
             for _ in range(n):
                 step()
-        self.update_thermal(n * self.h)
+            self.update_thermal(n * self.h)
 
     def _advance_compiled(self, n):
-        """``step`` n times in the compiled kernel, the aero update between its runs."""
+        """``step`` n times and ``update_thermal`` in the compiled kernel, on the arrays."""
         dk, mc, abl = self._kernel_constants
-        while True:
-            run = n
-            if self.wing is not None:
-                phase = self.steps % self.aero_every
-                if phase == 0:
-                    self._update_aero()
-                run = min(n, self.aero_every - phase)
-            s, ds = self._pack()
-            kernel.advance_steps(run, self.steps, s, ds, dk, mc, abl)
-            self._unpack(s, ds)
-            self.steps += run
-            self.t = self.steps * self.h
-            n -= run
-            if n <= 0:
-                return
+        ac, strips = self._aero_arrays()
+        every = self.aero_every if self.wing is not None else 0
+        kernel.advance_steps(n, self.steps, every, self._s, self._ds, dk, mc, abl, ac, strips,
+                             self._thermal_constants)
+        self.steps += n
+        self.t = self.steps * self.h
 
-    def _pack(self):
-        """(s, ds): views of one array filled in one pass (``np.fromiter``; a 2-D
-        ``np.array`` of the drive rows cost a third more, once per control tick)."""
+    def _aero_arrays(self):
+        """The kernel's aero constants of the present wing (a node may swap it), its speed now."""
+        wing = self.wing
+        if wing is None:
+            return np.zeros(kernel.A_SIZE), np.zeros((1, 5))
+        if wing is not self._aero_wing:
+            p = wing.params
+            c = [0.0] * kernel.A_SIZE
+            c[kernel.A_MEAN_PITCH], c[kernel.A_HALF_RHO] = p.mean_pitch, wing._half_rho
+            c[kernel.A_K_INDUCED], c[kernel.A_STALL] = wing._k_induced, p.stall_angle
+            c[kernel.A_WIDTH], c[kernel.A_SLOPE], c[kernel.A_CD0] = (p.stall_width, p.lift_slope,
+                                                                     p.cd0)
+            c[kernel.A_PITCH_AXIS] = p.pitch_axis
+            c[kernel.A_DAMP] = (math.pi / 16.0) * p.air_density     # WingAero.loads' damping
+            c[kernel.A_KF], c[kernel.A_KR] = self.k_gear
+            self._aero_wing, self._aero_constants = wing, np.array(c)
+            self._strips = wing._strip_array
+        self._aero_constants[kernel.A_SPEED] = wing.flight_speed
+        return self._aero_constants, self._strips
+
+    # -- the state in the kernel's arrays (module docstring) ----------------------------
+
+    live = False        # the arrays hold the state (a _LivePlant)
+
+    def _packed(self):
+        """(s, ds): the state in views of one array filled in one pass (``np.fromiter``)."""
         kf, kr = self.kin
         d0, d1, d2, d3 = self.drives
         flat = np.fromiter((*self.q, *self.p, *self.v, *kf, *kr, *self.conf[0][:3],
                             *self.conf[1][:3], *self.u, *self.u_dot, *self.theta_dot,
-                            *self.q_theta, self.e_friction, self.e_aero, *_DRIVE_STATE(d0),
+                            *self.q_theta, self.e_friction, self.e_aero, *self.aero_out,
+                            *self.temperature, *self._copper_mark, *_DRIVE_STATE(d0),
                             *_DRIVE_STATE(d1), *_DRIVE_STATE(d2), *_DRIVE_STATE(d3)),
                            float, _PACKED)
-        return flat[:kernel.E_AERO + 1], flat[kernel.E_AERO + 1:].reshape(4, -1)
+        return flat[:kernel.S_SIZE], flat[kernel.S_SIZE:].reshape(4, -1)
 
-    def _unpack(self, s, ds):
-        s = s.tolist()
-        self.q, self.p, self.v = s[0:4], s[4:8], s[8:12]
-        self.kin = [tuple(s[12:18]), tuple(s[18:24])]
-        self.conf = [tuple(s[24:27]), tuple(s[27:30])]
-        self.u, self.u_dot, self.theta_dot = s[30:34], s[34:38], s[38:40]
-        self.e_friction, self.e_aero = s[42], s[43]
-        for d, row in zip(self.drives, ds[:, kernel.I:].tolist()):
-            (d.i, d.integ, d.w_est, d.enc, d.voltage, d.tau_em, d.loss, limited, d.e_elec,
-             d.e_copper) = row
-            d.limited = limited != 0.0
+    def _to_arrays(self):
+        """The arrays become the truth: the plant and its drives switch to their live classes."""
+        self._s, self._ds = self._packed()
+        for d, row in zip(self.drives, self._ds):
+            d._row = row
+            d.__class__ = _LiveDrive
+        self.__class__ = _LivePlant
+
+    def _to_python(self):
+        """The plain attributes become the truth again (the arrays' values, exactly)."""
+        if not self.live:
+            return
+        s, state = self._s.tolist(), self.__dict__
+        state['q'], state['p'], state['v'] = s[0:4], s[4:8], s[8:12]
+        state['kin'] = [tuple(s[12:18]), tuple(s[18:24])]
+        state['conf'] = [tuple(s[24:27]), tuple(s[27:30])]
+        state['u'], state['u_dot'], state['theta_dot'] = s[30:34], s[34:38], s[38:40]
+        state['q_theta'], state['e_friction'], state['e_aero'] = s[40:42], s[42], s[43]
+        a, t = kernel.AERO_OUT, kernel.TEMPERATURE
+        state['aero_out'] = tuple(s[a:a + 4])
+        state['temperature'] = s[t:t + 4]
+        state['_copper_mark'] = s[kernel.COPPER_MARK:kernel.COPPER_MARK + 4]
+        self.__class__ = Plant
+        for d, row in zip(self.drives, self._ds.tolist()):
+            d.__class__ = Drive
+            d._row = None
+            for name, value in zip(kernel.DRIVE_FIELDS, row):
+                setattr(d, name, value)
+            d.mode, d.limited = int(d.mode), d.limited != 0.0
+        self._s = self._ds = None
+
+    # -- what the per-tick readers take, from either copy -------------------------------
+
+    def supervision_state(self):
+        """(one row per drive in ``kernel.DRIVE_FIELDS`` order, winding temperatures)."""
+        if self.live:
+            t = kernel.TEMPERATURE
+            return self._ds.tolist(), self._s[t:t + 4].tolist()
+        return [_DRIVE_STATE(d) for d in self.drives], self.temperature
+
+    def state_lists(self):
+        """(s, ds) of the kernel as lists, live only (``readout``)."""
+        return self._s.tolist(), self._ds.tolist()
+
+    def motor_positions(self):
+        """The output angles u, rad."""
+        return self._s[kernel.U:kernel.U + 4].tolist() if self.live else self.u
+
+    def torques_speeds(self):
+        """(output torques τ_em − loss, output speeds u̇) of the four drives."""
+        if self.live:
+            rows = self._ds.tolist()
+            return ([r[kernel.TAU_EM] - r[kernel.LOSS] for r in rows],
+                    self._s[kernel.U_DOT:kernel.U_DOT + 4].tolist())
+        return [d.tau_em - d.loss for d in self.drives], self.u_dot
 
     def update_thermal(self, dt):
+        """The windings' temperatures after dt (s) of the copper loss booked since the last."""
         tp = self.params.thermal
         for k, d in enumerate(self.drives):
             self.temperature[k] = winding_temperature(tp, self.temperature[k],
@@ -502,3 +584,49 @@ class Plant:
         """Block (or free) motor k's rotor at its present angle."""
         self.stuck[k] = self.u[k] if stuck else None
         self.any_stuck = any(s is not None for s in self.stuck)
+
+
+def _state_property(name):
+    def get(self):
+        self._to_python()
+        return self.__dict__[name]
+
+    def set(self, value):
+        self._to_python()
+        self.__dict__[name] = value
+    return property(get, set)
+
+
+class _LivePlant(Plant):
+    """A ``Plant`` whose state is in the kernel's arrays (module docstring)."""
+
+    live = True
+
+
+for _name in _ARRAY_STATE:
+    setattr(_LivePlant, _name, _state_property(_name))
+
+
+def _drive_property(index, kind):
+    def get(self):
+        return kind(self._row[index])
+
+    def set(self, value):
+        self._row[index] = value
+    return property(get, set)
+
+
+class _LiveDrive(Drive):
+    """A ``Drive`` whose state is its row of the plant's ``_ds`` (module docstring)."""
+
+    __slots__ = ()
+
+    def command(self, u, w, t, tau_ff=0.0):
+        row = self._row
+        row[kernel.U_CMD], row[kernel.W_CMD], row[kernel.T_CMD], row[kernel.TAU_CMD] = (
+            u, w, t, tau_ff)
+
+
+for _i, _name in enumerate(kernel.DRIVE_FIELDS):
+    setattr(_LiveDrive, _name, _drive_property(
+        _i, {'mode': int, 'limited': bool}.get(_name, float)))

@@ -3,10 +3,12 @@
 ``parse_setpoints`` reads a /motor_commands sample; ``encoder_positions``,
 ``joint_state`` and ``drive_status`` are the values of /joint_states and /drives/status.
 The node and the flight engine without DDS (``robur_study.engine``) both call them, so a
-flight without messages publishes what the node does.
+flight without messages publishes what the node does. A plant whose state is in its kernel's
+arrays (``Plant.live``) is read from them, in the same arithmetic.
 """
 import math
 
+from robur_hw_sim import kernel as K
 from robur_hw_sim.drive import ACTIVE, quantise
 
 MOTORS = ('motor_1', 'motor_2', 'motor_3', 'motor_4')
@@ -43,8 +45,11 @@ def parse_setpoints(plant, names, position, velocity, effort):
 def encoder_positions(plant, last):
     """What the encoders report now (quantised, with injected noise/dropout; a dropped
     sample repeats ``last``, the previous report)."""
+    drives = plant.drives
+    if plant.live and not any(d.noise or d.dropout for d in drives):
+        return [quantise(u, d.res) for u, d in zip(plant.motor_positions(), drives)]
     out = []
-    for k, drive in enumerate(plant.drives):
+    for k, drive in enumerate(drives):
         if drive.dropout > 0.0 and drive.rng.random() < drive.dropout:
             out.append(last[k])
             continue
@@ -57,6 +62,13 @@ def encoder_positions(plant, last):
 
 def joint_state(plant, encoders):
     """(position, velocity, effort) lists of /joint_states, ``JOINTS`` order."""
+    if plant.live:      # (a rigid belt: the dihedral is θ_f)
+        s, rows = plant.state_lists()
+        kf, kr = plant.k_gear
+        theta_f, rate_f = s[K.KIN], s[K.THETA_DOT]
+        return (encoders + [theta_f, kf * theta_f + kr * s[K.KIN + 6]],
+                [r[K.W_EST] for r in rows] + [rate_f, kf * rate_f + kr * s[K.THETA_DOT + 1]],
+                [r[K.TAU_EM] - r[K.LOSS] for r in rows] + s[K.AERO_OUT:K.AERO_OUT + 2])
     drives = plant.drives
     return (encoders + [plant.dihedral, plant.incidence],
             [d.w_est for d in drives] + [plant.dihedral_rate, plant.incidence_rate],
@@ -66,9 +78,18 @@ def joint_state(plant, encoders):
 def drive_status(plant, supervisor):
     """(supply voltage, [per-motor ``DRIVE_FIELDS`` tuple], [fault code]) of /drives/status."""
     rows = []
-    for k, d in enumerate(plant.drives):
-        torque = d.tau_em - d.loss
-        rows.append((supervisor.armed and d.mode == ACTIVE, d.enc, d.w_est, torque, d.i,
-                     d.voltage, d.voltage * d.i, torque * plant.u_dot[k], plant.temperature[k],
-                     d.limited))
+    armed = supervisor.armed
+    if plant.live:
+        s, state = plant.state_lists()
+        for k, r in enumerate(state):
+            torque, i, voltage = r[K.TAU_EM] - r[K.LOSS], r[K.I], r[K.VOLTAGE]
+            rows.append((armed and r[K.MODE] == ACTIVE, r[K.ENC], r[K.W_EST], torque, i, voltage,
+                         voltage * i, torque * s[K.U_DOT + k], s[K.TEMPERATURE + k],
+                         r[K.LIMITED] != 0.0))
+    else:
+        for k, d in enumerate(plant.drives):
+            torque = d.tau_em - d.loss
+            rows.append((armed and d.mode == ACTIVE, d.enc, d.w_est, torque, d.i,
+                         d.voltage, d.voltage * d.i, torque * plant.u_dot[k],
+                         plant.temperature[k], d.limited))
     return float(supervisor.supply), rows, [int(f) for f in supervisor.faults]

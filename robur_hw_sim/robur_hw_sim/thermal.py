@@ -12,6 +12,8 @@ magnets' 120 °C), re-arm allowed below 80 °C.
 import math
 from dataclasses import dataclass
 
+from robur_hw_sim.jit import jitable
+
 
 @dataclass(frozen=True)
 class ThermalParams:
@@ -33,7 +35,13 @@ class ThermalParams:
 
 def winding_temperature(p, temperature, copper_energy, dt):
     """Temperature (°C) after dt (s) during which ``copper_energy`` (J) was dissipated."""
+    return winding_step(p.ambient, p.resistance, p.capacity, temperature, copper_energy, dt)
+
+
+@jitable
+def winding_step(ambient, resistance, capacity, temperature, copper_energy, dt):
+    """``winding_temperature`` on the constants (the compiled kernel calls it too)."""
     if dt <= 0.0:
         return temperature
-    steady = p.ambient + p.resistance * copper_energy / dt
-    return steady + (temperature - steady) * math.exp(-dt / (p.resistance * p.capacity))
+    steady = ambient + resistance * copper_energy / dt
+    return steady + (temperature - steady) * math.exp(-dt / (resistance * capacity))

@@ -72,13 +72,13 @@ class FigureAccumulator:
         self.last_tick = k
         if self.start_tick is None or k < self.start_tick:
             return
-        drives, u_dot, mech = plant.drives, plant.u_dot, self.mech
         if self.e0 is None:
-            self.e0 = [d.e_elec for d in drives]
+            self.e0 = [d.e_elec for d in plant.drives]
             return
+        torque, u_dot = plant.torques_speeds()
+        mech = self.mech
         for i in range(4):
-            d = drives[i]
-            mech[i] += (d.tau_em - d.loss) * u_dot[i]
+            mech[i] += torque[i] * u_dot[i]
 
     # -- per chunk (numpy) -------------------------------------------------------------
 
