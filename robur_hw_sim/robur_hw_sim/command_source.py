@@ -8,9 +8,10 @@ take message info at all ("SystemError: null argument to internal routine", meas
 ``PublisherTap`` gets the GID one level down: a second subscription on the topic, created
 through rclpy but never given to an executor, from which ``rcl_take_serialized_message``
 (librcl, through ctypes) takes each message with the full ``rmw_message_info_t``. The
-node's own (raw) subscription is the wake-up: ``take(raw)`` hands out every message the tap
-holds, in order, with its publisher's GID; both receive every message, so the message that
-woke the node is among them (waited for briefly, else handed out as it is, GID unknown).
+node's own (raw) subscription is the wake-up: ``take(raw)`` hands out the messages the tap
+holds up to that one, in order, with their publishers' GIDs; both receive every message, so
+the message that woke the node is among them (waited for briefly, else handed out as it is,
+GID unknown).
 """
 import ctypes
 import time
@@ -86,42 +87,53 @@ class PublisherTap:
                                                   ctypes.byref(allocator)) != RCL_RET_OK:
             return
         self._info = _MessageInfo()
+        # (bound once: rcl_take_serialized_message runs for every message)
+        self._take, self._sub_pointer = self._rcl.rcl_take_serialized_message, self._sub.pointer
+        self._buffer_ref, self._info_ref = ctypes.byref(self._buffer), ctypes.byref(self._info)
         self._done = set()       # handed out from the node's subscription, not the tap
         self._handled = set()    # handed out from the tap before their wake-up came
         self.available = True
 
-    def _drain(self):
-        """[(serialized message, GID)] newly in the tap, without those already handed out."""
-        take, sub = self._rcl.rcl_take_serialized_message, self._sub.pointer
-        buffer, info, out = ctypes.byref(self._buffer), ctypes.byref(self._info), []
-        while take(sub, buffer, info, None) == RCL_RET_OK:
-            data = ctypes.string_at(self._buffer.buffer, self._buffer.buffer_length)
-            if data in self._done:
-                self._done.discard(data)    # handed out before the tap had it
-            else:
-                out.append((data, bytes(self._info.publisher_gid.data)))
-        return out
+    def _take_one(self):
+        """(serialized message, GID) of the tap's next message, or None (none there)."""
+        if self._take(self._sub_pointer, self._buffer_ref, self._info_ref, None) != RCL_RET_OK:
+            return None
+        return (ctypes.string_at(self._buffer.buffer, self._buffer.buffer_length),
+                bytes(self._info.publisher_gid.data))
 
     def take(self, raw):
         """The messages to handle now, [(serialized, GID or None)], for ``raw``: a message the
-        node's own subscription received (serialized)."""
+        node's own subscription received (serialized).
+
+        The tap is read up to ``raw`` only (one rcl take in the usual case, where the tap
+        holds just that message): those behind it are paired at their own wake-ups.
+        """
         if not self.available:
             return [(raw, None)]
         if raw in self._handled:
             self._handled.discard(raw)      # the tap handed it out with an earlier message
             return []
-        out = self._drain()
-        deadline = time.monotonic() + WAIT
-        while not any(data == raw for data, _ in out):
-            if time.monotonic() > deadline:
-                out.append((raw, None))
-                self._done.add(raw)
+        out, deadline = [], None
+        while True:
+            got = self._take_one()
+            if got is None:
+                if deadline is None:
+                    deadline = time.monotonic() + WAIT
+                elif time.monotonic() > deadline:
+                    out.append((raw, None))
+                    self._done.add(raw)
+                    break
+                continue
+            data = got[0]
+            if data in self._done:
+                self._done.discard(data)    # handed out before the tap had it
+                continue
+            out.append(got)
+            if data == raw:
                 break
-            out += self._drain()
-        for data, _ in out:
-            if data != raw:
-                self._handled.add(data)
-        self._trim()
+            self._handled.add(data)
+        if len(self._done) > _KEEP or len(self._handled) > _KEEP:
+            self._trim()
         return out
 
     def _trim(self):

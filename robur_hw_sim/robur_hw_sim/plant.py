@@ -475,6 +475,7 @@ class Plant:
         every = self.aero_every if self.wing is not None else 0
         kernel.advance_steps(n, self.steps, every, self._s, self._ds, dk, mc, abl, ac, strips,
                              self._thermal_constants)
+        self._lists = None
         self.steps += n
         self.t = self.steps * self.h
 
@@ -517,8 +518,9 @@ class Plant:
     def _to_arrays(self):
         """The arrays become the truth: the plant and its drives switch to their live classes."""
         self._s, self._ds = self._packed()
-        for d, row in zip(self.drives, self._ds):
-            d._row = row
+        self._lists = None
+        for k, (d, row) in enumerate(zip(self.drives, self._ds)):
+            d._row, d._plant, d._index = row, self, k
             d.__class__ = _LiveDrive
         self.__class__ = _LivePlant
 
@@ -539,35 +541,40 @@ class Plant:
         self.__class__ = Plant
         for d, row in zip(self.drives, self._ds.tolist()):
             d.__class__ = Drive
-            d._row = None
+            d._row = d._plant = d._index = None
             for name, value in zip(kernel.DRIVE_FIELDS, row):
                 setattr(d, name, value)
             d.mode, d.limited = int(d.mode), d.limited != 0.0
-        self._s = self._ds = None
+        self._s = self._ds = self._lists = None
 
     # -- what the per-tick readers take, from either copy -------------------------------
 
     def supervision_state(self):
         """(one row per drive in ``kernel.DRIVE_FIELDS`` order, winding temperatures)."""
         if self.live:
-            t = kernel.TEMPERATURE
-            return self._ds.tolist(), self._s[t:t + 4].tolist()
+            s, rows = self.state_lists()
+            return rows, s[kernel.TEMPERATURE:kernel.TEMPERATURE + 4]
         return [_DRIVE_STATE(d) for d in self.drives], self.temperature
 
     def state_lists(self):
-        """(s, ds) of the kernel as lists, live only (``readout``)."""
-        return self._s.tolist(), self._ds.tolist()
+        """(s, one list per row of ds): the arrays as lists, live only (``readout``); one
+        conversion serves every reader until the next step or write."""
+        lists = self._lists
+        if lists is None:
+            flat, n, w = self._s.base.tolist(), kernel.S_SIZE, len(kernel.DRIVE_FIELDS)
+            lists = self._lists = (flat[:n], [flat[n + k * w:n + (k + 1) * w] for k in range(4)])
+        return lists
 
     def motor_positions(self):
         """The output angles u, rad."""
-        return self._s[kernel.U:kernel.U + 4].tolist() if self.live else self.u
+        return self.state_lists()[0][kernel.U:kernel.U + 4] if self.live else self.u
 
     def torques_speeds(self):
         """(output torques τ_em − loss, output speeds u̇) of the four drives."""
         if self.live:
-            rows = self._ds.tolist()
+            s, rows = self.state_lists()
             return ([r[kernel.TAU_EM] - r[kernel.LOSS] for r in rows],
-                    self._s[kernel.U_DOT:kernel.U_DOT + 4].tolist())
+                    s[kernel.U_DOT:kernel.U_DOT + 4])
         return [d.tau_em - d.loss for d in self.drives], self.u_dot
 
     def update_thermal(self, dt):
@@ -613,18 +620,37 @@ def _drive_property(index, kind):
 
     def set(self, value):
         self._row[index] = value
+        lists = self._plant._lists
+        if lists is not None:       # the readers' copy follows (the value the array holds)
+            lists[1][self._index][index] = float(value)
     return property(get, set)
+
+
+def _fault_property(slot):
+    """An injected encoder fault: set on a live plant, it first hands the state back to the
+    plain attributes (only the reference path models encoder noise and dropout)."""
+    def set(self, value):
+        if value:
+            self._plant._to_python()
+        slot.__set__(self, value)
+    return property(slot.__get__, set)
 
 
 class _LiveDrive(Drive):
     """A ``Drive`` whose state is its row of the plant's ``_ds`` (module docstring)."""
 
     __slots__ = ()
+    noise, dropout = _fault_property(Drive.noise), _fault_property(Drive.dropout)
 
     def command(self, u, w, t, tau_ff=0.0):
         row = self._row
         row[kernel.U_CMD], row[kernel.W_CMD], row[kernel.T_CMD], row[kernel.TAU_CMD] = (
             u, w, t, tau_ff)
+        lists = self._plant._lists
+        if lists is not None:
+            mine = lists[1][self._index]
+            mine[kernel.U_CMD], mine[kernel.W_CMD], mine[kernel.T_CMD], mine[kernel.TAU_CMD] = (
+                float(u), float(w), float(t), float(tau_ff))
 
 
 for _i, _name in enumerate(kernel.DRIVE_FIELDS):

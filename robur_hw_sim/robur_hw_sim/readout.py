@@ -27,18 +27,20 @@ def parse_setpoints(plant, names, position, velocity, effort):
     n = len(names)
     if n == 0 or len(position) != n or len(velocity) not in (0, n) or len(effort) not in (0, n):
         return None
-    u = list(position)
-    w = list(velocity) if len(velocity) else [0.0] * n
-    tau = list(effort) if len(effort) else [0.0] * n
-    if not all(map(math.isfinite, u + w + tau)):
+    w = velocity if len(velocity) else [0.0] * n
+    tau = effort if len(effort) else [0.0] * n
+    # One sum is finite when every value is (the check value by value only when it is not:
+    # finite values can overflow it).
+    if not math.isfinite(sum(position) + sum(w) + sum(tau)) \
+            and not all(map(math.isfinite, [*position, *w, *tau])):
         return None
     if names == _MOTOR_ORDER:     # the controller's order: no look-ups
-        return list(zip(u, w, tau))
+        return list(zip(position, w, tau))
     setpoints = [(d.u_cmd, d.w_cmd, d.tau_cmd) for d in plant.drives]
     for j, name in enumerate(names):
         if name not in MOTORS:
             return None
-        setpoints[MOTORS.index(name)] = (u[j], w[j], tau[j])
+        setpoints[MOTORS.index(name)] = (position[j], w[j], tau[j])
     return setpoints
 
 
@@ -46,7 +48,7 @@ def encoder_positions(plant, last):
     """What the encoders report now (quantised, with injected noise/dropout; a dropped
     sample repeats ``last``, the previous report)."""
     drives = plant.drives
-    if plant.live and not any(d.noise or d.dropout for d in drives):
+    if plant.live:      # (no encoder faults: setting one ends it, plant.py)
         return [quantise(u, d.res) for u, d in zip(plant.motor_positions(), drives)]
     out = []
     for k, drive in enumerate(drives):
