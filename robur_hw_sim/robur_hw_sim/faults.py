@@ -203,7 +203,8 @@ class Supervisor:
                 if self.faults[k] != Fault.UNDER_VOLTAGE:
                     self._trip(k, Fault.UNDER_VOLTAGE)
         rows, temperature = plant.supervision_state()
-        trip = plant.params.thermal.trip
+        trip, bound, slow = plant.params.thermal.trip, p.following_error, p.stuck_speed
+        limited_since, lagging_since = self._limited_since, self._lagging_since
         for k, drive in enumerate(plant.drives):
             row = rows[k]
             mode = row[MODE]
@@ -216,20 +217,19 @@ class Supervisor:
                 self._trip(k, Fault.ENCODER)
             # A holding drive is bounded on purpose (hold_current): a load beyond it back-drives
             # the linkage to where it carries the load itself, and the thermal trip still holds.
-            elif self._held(self._limited_since, k, row[LIMITED] and active, t,
-                            p.overcurrent_time):
+            # (``_held`` only where a condition holds or has held: it changes nothing otherwise.)
+            elif (row[LIMITED] and active or limited_since[k] is not None) and self._held(
+                    limited_since, k, row[LIMITED] and active, t, p.overcurrent_time):
                 self._trip(k, Fault.OVER_CURRENT)
-            elif self._held(self._lagging_since, k, active and self._lagging(row, t),
-                            t, p.stuck_time):
-                self._trip(k, Fault.STUCK)
             else:
-                continue
+                # lagging: the encoder far from the target (``_target``), and slow
+                lagging = (active and abs(row[U_CMD] + row[W_CMD] * (t - row[T_CMD]) - row[ENC])
+                           > bound and abs(row[W_EST]) < slow)
+                if not ((lagging or lagging_since[k] is not None)
+                        and self._held(lagging_since, k, lagging, t, p.stuck_time)):
+                    continue
+                self._trip(k, Fault.STUCK)
             rows, temperature = plant.supervision_state()   # a trip changed the drives' modes
-
-    def _lagging(self, row, t):
-        """A drive's (``Plant.supervision_state`` row) encoder far from its target, and slow."""
-        return (abs(_target(row, t) - row[ENC]) > self.params.following_error
-                and abs(row[W_EST]) < self.params.stuck_speed)
 
     @staticmethod
     def _held(since, k, condition, t, duration):
