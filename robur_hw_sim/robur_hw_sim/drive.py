@@ -175,7 +175,7 @@ class Drive:
                  'limit', 'hold', 'r', 'max_speed', 'decay', 'area', 'area2', 'deadbeat', 'inv_r', 'h_over_l',
                  'mode', 'u_cmd', 'w_cmd', 't_cmd', 'tau_cmd', 'u_hold',
                  'i', 'integ', 'w_est', 'enc', 'voltage', 'tau_em', 'loss', 'limited',
-                 'e_elec', 'e_copper', 'noise', 'dropout', 'rng', 'missed', '_row', '_plant', '_index')
+                 'e_elec', 'e_copper', 'noise', 'dropout', 'rng', 'missed', '_row', '_plant')
 
     def __init__(self, params, h, u0=0.0, rng=None):
         p = params.validate()
@@ -213,7 +213,7 @@ class Drive:
         self.rng = rng
         self.missed = 0
         # While the plant's arrays hold the state: its row there, and the plant (plant.py).
-        self._row = self._plant = self._index = None
+        self._row = self._plant = None
 
     def read_encoder(self, u):
         """Encoder sample of output angle u, with injected noise/dropout (None = missing)."""

@@ -72,6 +72,9 @@ class Supervisor:
         self.watchdog_events = 0
         self.fault_events = 0
         self.supply = plant.params.drive.supply_voltage
+        # |u̇| a command may ask of each drive (``out_of_range``)
+        self._speed_bounds = [d.max_speed * (1.0 + self.params.speed_margin)
+                              for d in plant.drives]
 
     # -- commands and arming -----------------------------------------------------
 
@@ -94,13 +97,13 @@ class Supervisor:
         """
         bound = self.params.following_error
         rows = self.plant.supervision_state()[0]
-        for k, (drive, (u, w, _)) in enumerate(zip(self.plant.drives, setpoints)):
-            row = rows[k]
+        for k, (row, (u, w, _), too_fast) in enumerate(zip(rows, setpoints, self._speed_bounds)):
             if row[MODE] != ACTIVE:
                 continue
-            if abs(w) > drive.max_speed * (1.0 + self.params.speed_margin):
+            if abs(w) > too_fast:
+                speed = self.plant.drives[k].max_speed
                 return k, f'|velocity| {abs(w):.6g} rad/s above the drive limit ' \
-                          f'{drive.max_speed:g} rad/s (+{self.params.speed_margin:.0%})'
+                          f'{speed:g} rad/s (+{self.params.speed_margin:.0%})'
             enc = row[ENC]
             if abs(u - enc) > bound and abs(u - _target(row, t)) > bound:
                 return k, f'position {u:.6g} rad steps more than {bound:g} rad from the ' \

@@ -30,8 +30,9 @@ Where the state lives: in the usual (compiled) path it stays in the kernel's arr
 ``_s``/``_ds`` between ticks (``kernel``), with no copy into Python per tick; the plant is
 then a ``_LivePlant`` and its drives ``_LiveDrive`` objects (the same classes with the state
 attributes as properties). The per-tick readers (``readout``, ``Supervisor``, the study's
-figures) read the arrays through ``supervision_state``, ``state_lists`` and
-``torques_speeds``; a drive's fields read and write its row; the first read of any other
+figures) read the arrays through ``supervision_state``, ``state_views``,
+``motor_positions`` and ``torques_speeds``; a drive's fields read and write its row; the
+first read of any other
 state attribute (q, kin, u, temperature, ...) copies the arrays back into the plain
 attributes and makes the plant a plain ``Plant`` again, as the reference path does before
 its steps; the next compiled step copies them into fresh arrays. Either way one copy of the
@@ -40,6 +41,7 @@ state is the truth, and both paths compute the same numbers.
 import math
 import operator
 import random
+from array import array
 from dataclasses import dataclass, field
 
 from robur_kinematics import DEFAULT_GEOMETRY
@@ -475,7 +477,6 @@ class Plant:
         every = self.aero_every if self.wing is not None else 0
         kernel.advance_steps(n, self.steps, every, self._s, self._ds, dk, mc, abl, ac, strips,
                              self._thermal_constants)
-        self._lists = None
         self.steps += n
         self.t = self.steps * self.h
 
@@ -503,24 +504,35 @@ class Plant:
 
     live = False        # the arrays hold the state (a _LivePlant)
 
-    def _packed(self):
-        """(s, ds): the state in views of one array filled in one pass (``np.fromiter``)."""
+    def _state_values(self):
+        """The state in the kernel's order: s, then one row per drive."""
         kf, kr = self.kin
         d0, d1, d2, d3 = self.drives
-        flat = np.fromiter((*self.q, *self.p, *self.v, *kf, *kr, *self.conf[0][:3],
-                            *self.conf[1][:3], *self.u, *self.u_dot, *self.theta_dot,
-                            *self.q_theta, self.e_friction, self.e_aero, *self.aero_out,
-                            *self.temperature, *self._copper_mark, *_DRIVE_STATE(d0),
-                            *_DRIVE_STATE(d1), *_DRIVE_STATE(d2), *_DRIVE_STATE(d3)),
-                           float, _PACKED)
+        return (*self.q, *self.p, *self.v, *kf, *kr, *self.conf[0][:3], *self.conf[1][:3],
+                *self.u, *self.u_dot, *self.theta_dot, *self.q_theta, self.e_friction,
+                self.e_aero, *self.aero_out, *self.temperature, *self._copper_mark,
+                *_DRIVE_STATE(d0), *_DRIVE_STATE(d1), *_DRIVE_STATE(d2), *_DRIVE_STATE(d3))
+
+    def _packed(self):
+        """(s, ds): the state in views of one new array."""
+        flat = np.fromiter(self._state_values(), float, _PACKED)
         return flat[:kernel.S_SIZE], flat[kernel.S_SIZE:].reshape(4, -1)
 
     def _to_arrays(self):
-        """The arrays become the truth: the plant and its drives switch to their live classes."""
-        self._s, self._ds = self._packed()
-        self._lists = None
-        for k, (d, row) in enumerate(zip(self.drives, self._ds)):
-            d._row, d._plant, d._index = row, self, k
+        """The arrays become the truth: the plant and its drives switch to their live classes.
+
+        One ``array('d')`` holds the state: the kernel works on numpy views of it, Python reads
+        and writes single values through memoryviews of it (``_sv``, ``_rows``), at about half
+        the cost of a numpy element and without converting whole arrays to lists.
+        """
+        self._buf = array('d', self._state_values())
+        flat = np.frombuffer(self._buf)
+        self._s, self._ds = flat[:kernel.S_SIZE], flat[kernel.S_SIZE:].reshape(4, -1)
+        view, n, w = memoryview(self._buf), kernel.S_SIZE, len(kernel.DRIVE_FIELDS)
+        self._sv = view[:n]
+        self._rows = [view[n + k * w:n + (k + 1) * w] for k in range(4)]
+        for d, row in zip(self.drives, self._rows):
+            d._row, d._plant = row, self
             d.__class__ = _LiveDrive
         self.__class__ = _LivePlant
 
@@ -528,7 +540,7 @@ class Plant:
         """The plain attributes become the truth again (the arrays' values, exactly)."""
         if not self.live:
             return
-        s, state = self._s.tolist(), self.__dict__
+        s, state = self._sv.tolist(), self.__dict__
         state['q'], state['p'], state['v'] = s[0:4], s[4:8], s[8:12]
         state['kin'] = [tuple(s[12:18]), tuple(s[18:24])]
         state['conf'] = [tuple(s[24:27]), tuple(s[27:30])]
@@ -539,42 +551,35 @@ class Plant:
         state['temperature'] = s[t:t + 4]
         state['_copper_mark'] = s[kernel.COPPER_MARK:kernel.COPPER_MARK + 4]
         self.__class__ = Plant
-        for d, row in zip(self.drives, self._ds.tolist()):
+        for d, row in zip(self.drives, self._rows):
             d.__class__ = Drive
-            d._row = d._plant = d._index = None
-            for name, value in zip(kernel.DRIVE_FIELDS, row):
+            d._row = d._plant = None
+            for name, value in zip(kernel.DRIVE_FIELDS, row.tolist()):
                 setattr(d, name, value)
             d.mode, d.limited = int(d.mode), d.limited != 0.0
-        self._s = self._ds = self._lists = None
+        self._s = self._ds = self._sv = self._rows = self._buf = None
 
     # -- what the per-tick readers take, from either copy -------------------------------
 
     def supervision_state(self):
         """(one row per drive in ``kernel.DRIVE_FIELDS`` order, winding temperatures)."""
         if self.live:
-            s, rows = self.state_lists()
-            return rows, s[kernel.TEMPERATURE:kernel.TEMPERATURE + 4]
+            return self._rows, self._sv[kernel.TEMPERATURE:kernel.TEMPERATURE + 4]
         return [_DRIVE_STATE(d) for d in self.drives], self.temperature
 
-    def state_lists(self):
-        """(s, one list per row of ds): the arrays as lists, live only (``readout``); one
-        conversion serves every reader until the next step or write."""
-        lists = self._lists
-        if lists is None:
-            flat, n, w = self._s.base.tolist(), kernel.S_SIZE, len(kernel.DRIVE_FIELDS)
-            lists = self._lists = (flat[:n], [flat[n + k * w:n + (k + 1) * w] for k in range(4)])
-        return lists
+    def state_views(self):
+        """(s, one row of ds per drive): the state's memoryviews, live only (``readout``)."""
+        return self._sv, self._rows
 
     def motor_positions(self):
         """The output angles u, rad."""
-        return self.state_lists()[0][kernel.U:kernel.U + 4] if self.live else self.u
+        return self._sv[kernel.U:kernel.U + 4].tolist() if self.live else self.u
 
     def torques_speeds(self):
         """(output torques τ_em − loss, output speeds u̇) of the four drives."""
         if self.live:
-            s, rows = self.state_lists()
-            return ([r[kernel.TAU_EM] - r[kernel.LOSS] for r in rows],
-                    s[kernel.U_DOT:kernel.U_DOT + 4])
+            return ([r[kernel.TAU_EM] - r[kernel.LOSS] for r in self._rows],
+                    self._sv[kernel.U_DOT:kernel.U_DOT + 4].tolist())
         return [d.tau_em - d.loss for d in self.drives], self.u_dot
 
     def update_thermal(self, dt):
@@ -620,9 +625,6 @@ def _drive_property(index, kind):
 
     def set(self, value):
         self._row[index] = value
-        lists = self._plant._lists
-        if lists is not None:       # the readers' copy follows (the value the array holds)
-            lists[1][self._index][index] = float(value)
     return property(get, set)
 
 
@@ -646,11 +648,6 @@ class _LiveDrive(Drive):
         row = self._row
         row[kernel.U_CMD], row[kernel.W_CMD], row[kernel.T_CMD], row[kernel.TAU_CMD] = (
             u, w, t, tau_ff)
-        lists = self._plant._lists
-        if lists is not None:
-            mine = lists[1][self._index]
-            mine[kernel.U_CMD], mine[kernel.W_CMD], mine[kernel.T_CMD], mine[kernel.TAU_CMD] = (
-                float(u), float(w), float(t), float(tau_ff))
 
 
 for _i, _name in enumerate(kernel.DRIVE_FIELDS):

@@ -65,12 +65,12 @@ def encoder_positions(plant, last):
 def joint_state(plant, encoders):
     """(position, velocity, effort) lists of /joint_states, ``JOINTS`` order."""
     if plant.live:      # (a rigid belt: the dihedral is θ_f)
-        s, rows = plant.state_lists()
+        s, rows = plant.state_views()
         kf, kr = plant.k_gear
         theta_f, rate_f = s[K.KIN], s[K.THETA_DOT]
         return (encoders + [theta_f, kf * theta_f + kr * s[K.KIN + 6]],
                 [r[K.W_EST] for r in rows] + [rate_f, kf * rate_f + kr * s[K.THETA_DOT + 1]],
-                [r[K.TAU_EM] - r[K.LOSS] for r in rows] + s[K.AERO_OUT:K.AERO_OUT + 2])
+                [r[K.TAU_EM] - r[K.LOSS] for r in rows] + [s[K.AERO_OUT], s[K.AERO_OUT + 1]])
     drives = plant.drives
     return (encoders + [plant.dihedral, plant.incidence],
             [d.w_est for d in drives] + [plant.dihedral_rate, plant.incidence_rate],
@@ -82,7 +82,7 @@ def drive_status(plant, supervisor):
     rows = []
     armed = supervisor.armed
     if plant.live:
-        s, state = plant.state_lists()
+        s, state = plant.state_views()
         for k, r in enumerate(state):
             torque, i, voltage = r[K.TAU_EM] - r[K.LOSS], r[K.I], r[K.VOLTAGE]
             rows.append((armed and r[K.MODE] == ACTIVE, r[K.ENC], r[K.W_EST], torque, i, voltage,

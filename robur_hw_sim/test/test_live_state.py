@@ -42,7 +42,7 @@ def readings(plant, supervisor):
 
 def numbers(values):
     """The numbers in nested readings, flat (flags as 0/1)."""
-    if isinstance(values, (list, tuple)):
+    if isinstance(values, (list, tuple, memoryview)):
         return [x for v in values for x in numbers(v)]
     return [float(values)]
 
@@ -89,20 +89,19 @@ def test_live_plant_round_trips_its_state_exactly():
 
 
 def test_writes_to_a_live_drive_reach_the_kernel_and_the_readers():
-    """The readers' list copy follows what the supervisor writes between two steps."""
+    """What the supervisor writes between two steps reaches the readers and the kernel."""
     (a, sa), (b, sb) = make(True), make(True)
     command = CrankCommand(G, 4.0, 0.5, 0.2, alpha0=1.0)
     for plant, sup in ((a, sa), (b, sb)):
         run(plant, sup, command, 20)
     assert a.live
-    a.supervision_state()       # the copy is made ...
     b._to_python()              # (b: the same writes on the plain attributes)
     for plant, sup in ((a, sa), (b, sb)):
-        sup.command([(1.0, 2.0, 0.5)] * 4, plant.t)     # ... and then written to
+        sup.command([(1.0, 2.0, 0.5)] * 4, plant.t)
         plant.drives[1].set_mode(HOLD)
         sup.inject(0, Injection.SUPPLY_SAG, 13.5)
     rows = a.supervision_state()[0]
-    assert rows[0][kernel.U_CMD:kernel.TAU_CMD + 1] == [1.0, 2.0, a.t, 0.5]
+    assert rows[0][kernel.U_CMD:kernel.TAU_CMD + 1].tolist() == [1.0, 2.0, a.t, 0.5]
     assert rows[1][kernel.MODE] == HOLD and rows[0][kernel.MODE] == ACTIVE
     assert [r[kernel.BUS] for r in rows] == [13.5] * 4
     assert a.live
