@@ -53,6 +53,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
 from robur_hw_sim import jit
+from robur_hw_sim.cdr import JointCommand, read_joint_state
 from robur_hw_sim.command_source import PublisherTap, SourceLock
 from robur_hw_sim.aero import WingAero, regime_pitch
 from robur_hw_sim.config import (GROUPS, TOP, StartupError,  # noqa: F401 (StartupError: API)
@@ -64,6 +65,7 @@ from robur_hw_sim.readout import (DRIVE_FIELDS, JOINTS, MOTORS, drive_status, en
                                   joint_state, parse_setpoints)
 
 NS = 1_000_000_000
+_MOTOR_NAMES = list(MOTORS)     # (a list: parse_setpoints' index-order fast path compares one)
 TELEMETRY_DEPTH = 1000  # samples of history on the 1 kHz telemetry writers (1 s)
 
 
@@ -194,12 +196,15 @@ class HwSimNode(Node):
     # -- commands --------------------------------------------------------------------
 
     def _parse(self, msg):
-        """Setpoints [(u, u̇, τ)] × 4 from a command, or None (rejected)."""
+        """Setpoints [(u, u̇, τ)] × 4 from a command (``JointCommand``), or None (rejected)."""
         return parse_setpoints(self.plant, msg.name, msg.position, msg.velocity, msg.effort)
 
     def _on_command_raw(self, raw):
         for data, gid in self.tap.take(raw):
-            self._on_command(deserialize_message(data, JointState), gid)
+            msg = read_joint_state(data, _MOTOR_NAMES)
+            if msg is None:     # (not plain little-endian CDR: the ordinary way)
+                msg = JointCommand.of(deserialize_message(data, JointState))
+            self._on_command(msg, gid)
 
     def _on_command(self, msg, gid):
         if self.run_until_ns is not None and self._held():
@@ -219,7 +224,7 @@ class HwSimNode(Node):
                 self.command_source.taken(gid)
                 self.supervisor.command(setpoints, self.plant.t)
             return
-        stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+        stamp = msg.stamp_ns
         now = self.tick * self.period_ns
         if not valid:
             # A rejected command computed for this tick still closes it (with the last valid

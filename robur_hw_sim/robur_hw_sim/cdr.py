@@ -1,0 +1,108 @@
+"""A sensor_msgs/JointState read straight from its serialized (CDR) bytes, without rclpy.
+
+hw_sim's /motor_commands subscription is raw (``command_source``); building a JointState
+message from the bytes (``rclpy.serialization.deserialize_message``: the message, its header
+and stamp objects, each field's setter checks) costs about 11 µs, reading the five fields
+with ``struct`` about a third of that. Little-endian plain CDR, as the ROS 2 middlewares
+write it: a 4-byte encapsulation header, then each value aligned to its size from the end of
+that header. Anything else (big-endian, a truncated or inconsistent buffer) gives None, and
+the caller deserializes the message the ordinary way.
+"""
+import struct
+from typing import NamedTuple
+
+_CDR_LE = b'\x00\x01'
+_U32 = struct.Struct('<I')
+_STAMP = struct.Struct('<iI')
+NS = 1_000_000_000
+
+
+class JointCommand(NamedTuple):
+    """The fields of a JointState that hw_sim reads (stamp in integer ns)."""
+
+    stamp_ns: int
+    name: list
+    position: tuple
+    velocity: tuple
+    effort: tuple
+
+    @classmethod
+    def of(cls, msg):
+        """The same fields of a deserialized JointState message."""
+        stamp = msg.header.stamp
+        return cls(stamp.sec * NS + stamp.nanosec, msg.name, msg.position, msg.velocity,
+                   msg.effort)
+
+
+def _encoded_names(names):
+    """The CDR bytes of a sequence<string>, from its count on (offset 4-aligned)."""
+    out = _U32.pack(len(names))
+    for name in names:
+        data = name.encode() + b'\x00'
+        out += _U32.pack(len(data)) + data
+        out += b'\x00' * (-len(out) % 4)
+    return out
+
+
+def read_joint_state(raw, usual_names):
+    """``JointCommand`` of the serialized JointState ``raw``, or None (not plain little-endian
+    CDR, or not a whole message). ``usual_names``: the name list most messages carry; when
+    the bytes spell it, that very list is the result's ``name`` (no decoding)."""
+    if raw[:2] != _CDR_LE:
+        return None
+    try:
+        sec, nanosec = _STAMP.unpack_from(raw, 4)
+        (n,) = _U32.unpack_from(raw, 12)
+        off = _align(16 + n, 4)                     # past frame_id
+        usual = _names_bytes(usual_names)
+        if raw[off:off + len(usual)] == usual:
+            names, off = usual_names, off + len(usual)
+        else:
+            names, off = _read_names(raw, off)
+        values = []
+        for _ in range(3):
+            off = _align(off, 4)
+            (count,) = _U32.unpack_from(raw, off)
+            off += 4
+            if count:
+                off = _align(off, 8)
+                values.append(struct.unpack_from(f'<{count}d', raw, off))
+                off += 8 * count
+            else:
+                values.append(())
+    except (struct.error, UnicodeDecodeError, ValueError):
+        return None
+    if off > len(raw):
+        return None
+    return JointCommand(sec * NS + nanosec, names, *values)
+
+
+def _align(off, size):
+    """``off`` rounded up to ``size`` from the end of the encapsulation header."""
+    return off + (-(off - 4) % size)
+
+
+def _read_names(raw, off):
+    (count,) = _U32.unpack_from(raw, off)
+    off += 4
+    if count > len(raw):
+        raise ValueError('name count beyond the buffer')
+    names = []
+    for _ in range(count):
+        off = _align(off, 4)
+        (n,) = _U32.unpack_from(raw, off)
+        if n < 1 or off + 4 + n > len(raw):
+            raise ValueError('string beyond the buffer')
+        names.append(raw[off + 4:off + 3 + n].decode())
+        off += 4 + n
+    return names, off
+
+
+_NAMES_BYTES = {}
+
+
+def _names_bytes(names):
+    key = tuple(names)
+    if key not in _NAMES_BYTES:
+        _NAMES_BYTES[key] = _encoded_names(names)
+    return _NAMES_BYTES[key]

@@ -1,0 +1,65 @@
+"""JointState read from its CDR bytes: the fields rclpy's deserialisation gives, or None."""
+import math
+import random
+
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import JointState
+
+from robur_hw_sim.cdr import JointCommand, read_joint_state
+from robur_hw_sim.readout import MOTORS
+
+USUAL = list(MOTORS)
+
+
+def random_message(rng):
+    msg = JointState()
+    msg.header.stamp.sec = rng.randrange(0, 2 ** 31)
+    msg.header.stamp.nanosec = rng.randrange(0, 10 ** 9)
+    msg.header.frame_id = ''.join(rng.choice('ab_/') for _ in range(rng.randrange(0, 10)))
+    n = rng.randrange(0, 7)
+    msg.name = (USUAL if rng.random() < 0.3 else
+                [''.join(rng.choice('xyz_1é') for _ in range(rng.randrange(0, 9)))
+                 for _ in range(n)])
+    values = [rng.choice((rng.uniform(-10, 10), math.nan, math.inf, -0.0, 1e308))
+              for _ in range(3 * 6)]
+    for field in ('position', 'velocity', 'effort'):
+        k = rng.choice((0, n, len(msg.name), rng.randrange(0, 6)))
+        setattr(msg, field, [values.pop() for _ in range(k)])
+    return msg
+
+
+def same(a, b):
+    return [float(x).hex() for x in a] == [float(x).hex() for x in b]     # (NaN, -0.0)
+
+
+def key(command):
+    """A comparable form of a ``JointCommand`` (NaN equal to NaN)."""
+    return (command.stamp_ns, command.name,
+            *([float(x).hex() for x in v] for v in command[2:]))
+
+
+def test_fields_equal_rclpys_deserialisation_bit_for_bit():
+    rng = random.Random(3)
+    usual = 0
+    for _ in range(400):
+        raw = serialize_message(random_message(rng))
+        got, want = read_joint_state(raw, USUAL), JointCommand.of(deserialize_message(raw,
+                                                                                    JointState))
+        assert got is not None
+        assert got.stamp_ns == want.stamp_ns and got.name == want.name
+        assert all(same(getattr(got, f), getattr(want, f))
+                   for f in ('position', 'velocity', 'effort'))
+        usual += got.name is USUAL
+    assert usual > 50       # the usual names taken without decoding
+
+
+def test_truncated_or_big_endian_bytes_give_none():
+    rng = random.Random(4)
+    for _ in range(50):
+        raw = serialize_message(random_message(rng))
+        whole = key(read_joint_state(raw, USUAL))
+        for cut in range(0, len(raw) - 1):
+            got = read_joint_state(raw[:cut], USUAL)
+            # a prefix either fails or, cut in trailing padding, reads the same message
+            assert got is None or key(got) == whole
+        assert read_joint_state(b'\x00\x00' + raw[2:], USUAL) is None     # CDR_BE
