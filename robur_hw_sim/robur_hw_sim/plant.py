@@ -30,8 +30,8 @@ Where the state lives: in the usual (compiled) path it stays in the kernel's arr
 ``_s``/``_ds`` between ticks (``kernel``), with no copy into Python per tick; the plant is
 then a ``_LivePlant`` and its drives ``_LiveDrive`` objects (the same classes with the state
 attributes as properties). The per-tick readers (``readout``, ``Supervisor``, the study's
-figures) read the arrays through ``supervision_state``, ``state_views``,
-``motor_positions`` and ``torques_speeds``; a drive's fields read and write its row; the
+figures, ``robur sizing``) read the arrays through ``supervision_state``, ``state_views``,
+``peek`` and ``torques_speeds``; a drive's fields read and write its row; the
 first read of any other
 state attribute (q, kin, u, temperature, ...) copies the arrays back into the plain
 attributes and makes the plant a plain ``Plant`` again, as the reference path does before
@@ -60,6 +60,11 @@ from robur_hw_sim.thermal import ThermalParams, winding_temperature
 HALF_PI = 0.5 * math.pi
 _DRIVE_STATE = operator.attrgetter(*kernel.DRIVE_FIELDS)     # one drive's row of kernel state
 _PACKED = kernel.S_SIZE + 4 * len(kernel.DRIVE_FIELDS)        # s and ds, flat
+# Where ``peek`` finds a state attribute in the kernel's s: (first index, length).
+_SLICES = {'q': (kernel.Q, 4), 'p': (kernel.P, 4), 'v': (kernel.V, 4), 'u': (kernel.U, 4),
+           'u_dot': (kernel.U_DOT, 4), 'theta_dot': (kernel.THETA_DOT, 2),
+           'q_theta': (kernel.Q_THETA, 2), 'aero_out': (kernel.AERO_OUT, 4),
+           'temperature': (kernel.TEMPERATURE, 4)}
 # The plant's attributes the kernel's s holds (``_to_arrays``/``_to_python``).
 _ARRAY_STATE = ('q', 'p', 'v', 'kin', 'conf', 'u', 'u_dot', 'theta_dot', 'q_theta', 'e_friction',
                 'e_aero', 'aero_out', 'temperature', '_copper_mark')
@@ -571,9 +576,15 @@ class Plant:
         """(s, one row of ds per drive): the state's memoryviews, live only (``readout``)."""
         return self._sv, self._rows
 
-    def motor_positions(self):
-        """The output angles u, rad."""
-        return self._sv[kernel.U:kernel.U + 4].tolist() if self.live else self.u
+    def peek(self, name):
+        """A copy of state attribute ``name`` (a list; ``theta``, ``u``, ``u_dot``, ...) that
+        leaves a live plant live: for readers every tick."""
+        if not self.live:
+            return list(getattr(self, name))
+        if name == 'theta':
+            return [self._sv[kernel.KIN], self._sv[kernel.KIN + 6]]
+        start, n = _SLICES[name]
+        return self._sv[start:start + n].tolist()
 
     def torques_speeds(self):
         """(output torques τ_em − loss, output speeds u̇) of the four drives."""

@@ -49,7 +49,7 @@ def encoder_positions(plant, last):
     sample repeats ``last``, the previous report)."""
     drives = plant.drives
     if plant.live:      # (no encoder faults: setting one ends it, plant.py)
-        return [quantise(u, d.res) for u, d in zip(plant.motor_positions(), drives)]
+        return [quantise(u, d.res) for u, d in zip(plant.peek('u'), drives)]
     out = []
     for k, drive in enumerate(drives):
         if drive.dropout > 0.0 and drive.rng.random() < drive.dropout:

@@ -106,22 +106,24 @@ def fly_crank(params, frequency, dihedral, incidence, lead=0.5 * math.pi, settle
     r, ke_n = params.drive.resistance, params.drive.kt * params.drive.gear_ratio
     peak_i, peak_v = [0.0] * 4, [0.0] * 4
     lift = thrust = 0.0
+    peek = plant.peek       # (copies that leave the compiled plant's state in its arrays)
     for _ in range(ticks):
         before = [d.e_elec for d in plant.drives]
         tick()
-        lift += plant.aero_out[2]
-        thrust += plant.aero_out[3]
+        aero_out, u_dot = peek('aero_out'), peek('u_dot')
+        lift += aero_out[2]
+        thrust += aero_out[3]
         for k, d in enumerate(plant.drives):
             peak_i[k] = max(peak_i[k], abs(d.i))
-            peak_v[k] = max(peak_v[k], abs(r * d.i + ke_n * plant.u_dot[k]))
+            peak_v[k] = max(peak_v[k], abs(r * d.i + ke_n * u_dot[k]))
             torque = d.tau_em - d.loss
             peak_t[k] = max(peak_t[k], abs(torque))
             sq_t[k] += torque * torque
-            peak_w[k] = max(peak_w[k], abs(plant.u_dot[k]))
-            mech[k] += torque * plant.u_dot[k] * period
+            peak_w[k] = max(peak_w[k], abs(u_dot[k]))
+            mech[k] += torque * u_dot[k] * period
             no_regen += max(d.e_elec - before[k], 0.0)
-        trace.append((plant.theta[0], plant.theta_dot[0], plant.theta[1], plant.theta_dot[1],
-                      plant.q_theta[0], plant.q_theta[1]))
+        theta, theta_dot, q_theta = peek('theta'), peek('theta_dot'), peek('q_theta')
+        trace.append((theta[0], theta_dot[0], theta[1], theta_dot[1], q_theta[0], q_theta[1]))
     span = ticks * period
     elec = [(d.e_elec - e0[k]) / span for k, d in enumerate(plant.drives)]
     total = sum(elec)

@@ -32,7 +32,9 @@ def readings(plant, supervisor):
     attributes hand a live plant back to the plain ones)."""
     encoders = encoder_positions(plant, [0.0] * 4)
     out = [encoders, joint_state(plant, encoders), drive_status(plant, supervisor),
-           plant.supervision_state(), plant.torques_speeds(), plant.motor_positions()]
+           plant.supervision_state(), plant.torques_speeds()]
+    out += [plant.peek(name) for name in ('theta', 'q', 'p', 'v', 'u', 'u_dot', 'theta_dot',
+                                          'q_theta', 'aero_out', 'temperature')]
     out += [[getattr(d, name) for name in DRIVE_VALUES] for d in plant.drives]
     out += [plant.q, plant.p, plant.v, plant.kin, plant.conf, plant.u, plant.u_dot,
             plant.theta_dot, plant.q_theta, plant.aero_out, plant.temperature,
@@ -115,7 +117,7 @@ def test_an_encoder_fault_set_on_a_live_plant_ends_its_live_state_at_once():
     plant, sup = make(True)
     run(plant, sup, CrankCommand(G, 4.0, 0.5, 0.2, alpha0=1.0), 5)
     assert plant.live
-    u = list(plant.motor_positions())
+    u = plant.peek('u')
     plant._to_arrays()
     assert sup.inject(2, Injection.ENCODER_NOISE, 1e-3)[0]
     assert not plant.live and plant.u == u      # the readout now draws the noise
