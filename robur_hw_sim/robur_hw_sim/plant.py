@@ -31,9 +31,8 @@ Where the state lives: in the usual (compiled) path it stays in the kernel's arr
 then a ``_LivePlant`` and its drives ``_LiveDrive`` objects (the same classes with the state
 attributes as properties). The per-tick readers (``readout``, ``Supervisor``, the study's
 figures, ``robur sizing``) read the arrays through ``supervision_state``, ``state_views``,
-``peek`` and ``torques_speeds``; a drive's fields read and write its row; the
-first read of any other
-state attribute (q, kin, u, temperature, ...) copies the arrays back into the plain
+``peek`` and ``torques_speeds``; a drive's fields read and write its row; the first read
+of any other state attribute (q, kin, u, temperature, ...) copies the arrays back into the plain
 attributes and makes the plant a plain ``Plant`` again, as the reference path does before
 its steps; the next compiled step copies them into fresh arrays. Either way one copy of the
 state is the truth, and both paths compute the same numbers.
@@ -488,21 +487,19 @@ class Plant:
     def _aero_arrays(self):
         """The kernel's aero constants of the present wing (a node may swap it), its speed now."""
         wing = self.wing
-        if wing is None:
-            return np.zeros(kernel.A_SIZE), np.zeros((1, 5))
-        if wing is not self._aero_wing:
-            p = wing.params
-            c = [0.0] * kernel.A_SIZE
-            c[kernel.A_MEAN_PITCH], c[kernel.A_HALF_RHO] = p.mean_pitch, wing._half_rho
-            c[kernel.A_K_INDUCED], c[kernel.A_STALL] = wing._k_induced, p.stall_angle
-            c[kernel.A_WIDTH], c[kernel.A_SLOPE], c[kernel.A_CD0] = (p.stall_width, p.lift_slope,
-                                                                     p.cd0)
-            c[kernel.A_PITCH_AXIS] = p.pitch_axis
-            c[kernel.A_DAMP] = (math.pi / 16.0) * p.air_density     # WingAero.loads' damping
-            c[kernel.A_KF], c[kernel.A_KR] = self.k_gear
-            self._aero_wing, self._aero_constants = wing, np.array(c)
-            self._strips = wing._strip_array
-        self._aero_constants[kernel.A_SPEED] = wing.flight_speed
+        if wing is not self._aero_wing or self._aero_constants is None:
+            c, strips = [0.0] * kernel.A_SIZE, np.zeros((1, 5))     # (no wing: unused)
+            if wing is not None:
+                p, strips = wing.params, wing._strip_array
+                c[kernel.A_MEAN_PITCH], c[kernel.A_HALF_RHO] = p.mean_pitch, wing._half_rho
+                c[kernel.A_K_INDUCED], c[kernel.A_STALL] = wing._k_induced, p.stall_angle
+                c[kernel.A_WIDTH], c[kernel.A_SLOPE] = p.stall_width, p.lift_slope
+                c[kernel.A_CD0], c[kernel.A_PITCH_AXIS] = p.cd0, p.pitch_axis
+                c[kernel.A_DAMP] = (math.pi / 16.0) * p.air_density     # WingAero.loads' damping
+                c[kernel.A_KF], c[kernel.A_KR] = self.k_gear
+            self._aero_wing, self._aero_constants, self._strips = wing, np.array(c), strips
+        if wing is not None:
+            self._aero_constants[kernel.A_SPEED] = wing.flight_speed
         return self._aero_constants, self._strips
 
     # -- the state in the kernel's arrays (module docstring) ----------------------------
