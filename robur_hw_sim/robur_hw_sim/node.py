@@ -30,7 +30,6 @@ followed one has left the graph, the next one is followed (``command_source_chan
 """
 import faulthandler
 import signal
-from array import array
 import sys
 import time
 from dataclasses import replace
@@ -324,10 +323,7 @@ class HwSimNode(Node):
         stamp = self._set_stamp()
         msg = self.joints_msg
         self.last_positions = encoder_positions(self.plant, self.last_positions)
-        position, velocity, effort = joint_state(self.plant, self.last_positions)
-        # array('d') fields: the message's setters then check only the type code, not each value
-        msg.position, msg.velocity, msg.effort = (array('d', position), array('d', velocity),
-                                                  array('d', effort))
+        msg.position, msg.velocity, msg.effort = joint_state(self.plant, self.last_positions)
         self.pub_joints.publish(msg)
         if self.pub_clock is not None:
             self.pub_clock.publish(self.clock_msg)
