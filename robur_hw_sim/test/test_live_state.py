@@ -5,10 +5,13 @@ A compiled plant keeps its state in its arrays and is read from them; an interpr
 compiled one to its reference path and back, and every value a node or the flight engine
 reads must come out the same, bit for bit.
 """
+from dataclasses import replace
+
 import pytest
 from robur_kinematics import DEFAULT_GEOMETRY as G
 
 from robur_hw_sim import kernel
+from robur_hw_sim.aero import WingAero
 from robur_hw_sim.drive import ACTIVE, HOLD
 from robur_hw_sim.faults import Injection, Supervisor
 from robur_hw_sim.plant import Plant, PlantParams
@@ -126,13 +129,17 @@ def test_an_encoder_fault_set_on_a_live_plant_ends_its_live_state_at_once():
 
 def test_kernel_aero_and_thermal_updates_equal_the_plants_own_bit_for_bit():
     """The kernel's aero loads and winding temperatures are those ``Plant._update_aero`` (the
-    compiled strip loop called from Python, as before) and ``update_thermal`` compute."""
+    compiled strip loop called from Python, as before) and ``update_thermal`` compute, through
+    flight speed changes and a swapped wing."""
     plant, sup = make(True)
     command = CrankCommand(G, 4.0, 0.5, 0.2, alpha0=1.0)
     run(plant, sup, command, 30)
-    for _ in range(5):
+    for k in range(5):
         run(plant, sup, command, 7)
         plant.wing.flight_speed += 0.5          # a launch ramp sets it between ticks
+        if k == 2:                              # hw_sim's regime pitch swaps the wing
+            plant.wing = WingAero(replace(plant.wing.params, mean_pitch=0.2,
+                                          flight_speed=plant.wing.flight_speed))
         sup.command(command.setpoints(plant.t), plant.t)
         plant._to_python()
         q_theta, aero_out = list(plant.q_theta), plant.aero_out
