@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from robur_control.kernel import coast_at
+
 # Crank rates below this (rad/s) count as standing still (encoder speed noise).
 STILL = 0.1
 
@@ -30,15 +32,10 @@ class Coast:
         """(θ, θ̇, θ̈ = 0) at times t, each (2,) + shape(t)."""
         t = np.asarray(t, dtype=float)
         theta, theta_dot = np.empty((2, t.size)), np.empty((2, t.size))
-        for i, (alpha0, phi0, alpha_dot, phi_dot0) in enumerate(self.states):
-            for k, tk in enumerate(t.ravel()):
-                decay = math.exp(-max(tk - self.t0, 0.0) / self.tau)
-                phi = phi0 + phi_dot0 * self.tau * (1.0 - decay)
-                phi_dot = phi_dot0 * decay
-                if abs(phi) >= self.edge:
-                    phi, phi_dot = math.copysign(self.edge, phi), 0.0
-                theta[i, k], j_alpha, j_phi = self.g.theta_jacobian_scalar(
-                    alpha0 + alpha_dot * (tk - self.t0), phi)
-                theta_dot[i, k] = j_alpha * alpha_dot + j_phi * phi_dot
+        k = self.g._k
+        for i, state in enumerate(self.states):
+            for n, tk in enumerate(t.ravel()):
+                theta[i, n], theta_dot[i, n] = coast_at(k, 0, self.t0, self.tau, self.edge,
+                                                        *state, float(tk))
         shape = (2,) + t.shape
         return theta.reshape(shape), theta_dot.reshape(shape), np.zeros(shape)

@@ -1,16 +1,20 @@
-"""The steady tracking tick compiled: both mechanisms' window sampling, stroke phase and law.
+"""The armed control tick compiled: the reference in force, stroke phase and law, both mechanisms.
 
-``Tracker.tick`` runs ``track`` when the state is ``tracking`` with no blend in force (the
-usual tick of a flight); the other states, the start blend and rest stay in Python. The
-law's arithmetic is one plain function, ``law_step`` (``MechanismLaw.step`` calls it
-interpreted, ``track`` compiled), as are the Hermite segment and the stroke phase between
-two reversals (``Window.at`` and ``stroke_phase`` call them); the tests hold the two paths
-to 1e-10. Without numba ``track`` is None and the tracker runs everything interpreted.
+``Tracker.tick`` runs ``tick`` while the drives are armed and the reference is the held
+motion (``coast``), the hold (and the start's plan) crossfaded into the window, or the window
+alone: the start and the steady tracking tick of a flight. Disarmed ticks, the rest motion
+and a blend out of it stay in Python. The arithmetic is plain functions both paths call:
+``law_step`` (``MechanismLaw.step``), ``coast_at`` (``Coast``), ``start_at``
+(``StartMotion``), ``smoothstep`` (the tracker's crossfade weight), the Hermite segment and
+the stroke phase between two reversals (``Window.at`` and ``stroke_phase``); the tests hold
+the two paths to 1e-10. Without numba ``tick`` is None and the tracker runs everything
+interpreted.
 
 Arrays: ``c`` the law constants (``law_constants``: the LawConfig fields, ϕ limit, then the
-geometry's (L, L², 2b, 1/(2a)) from ``K``), ``laws`` one row of ``LAW_FIELDS`` per
-mechanism (read and written), ``measured`` (t, θm and ϕm per mechanism), ``window`` the
-flat window of ``pack_window``, ``out`` one row of ``OUT_FIELDS`` per mechanism.
+geometry's (L, L², 2b, 1/(2a)) from ``K``), ``measured`` (t, θm and ϕm per mechanism),
+``window`` the flat window of ``pack_window``, ``ref`` the reference of ``pack_reference``,
+``out`` one row of ``OUT_FIELDS`` per mechanism, whose law state (``LAW_FIELDS``, at
+``LAW_COLUMNS``) is read and written: it carries the laws from tick to tick.
 """
 import math
 
@@ -23,10 +27,32 @@ HALF_PI = 0.5 * math.pi
 (PAPER, DT, K_THETA, K_MODEL, K_PHI, K_ALPHA, PHI_WEIGHT, DAMPING, SINGULAR, MAX_ERROR,
  MAX_SPEED, MAX_ACCEL, BRANCH, PHI_LIMIT, K) = range(15)
 LAW_FIELDS = ('alpha', 'phi', 'alpha_dot', 'phi_dot', 'theta', 'u1_dot', 'u2_dot')
-OUT_FIELDS = LAW_FIELDS + ('j_alpha', 'j_phi', 'singular', 'speed_saturated',
-                           'accel_saturated', 'theta_desired', 'theta_dot_desired', 'u1', 'u2')
-# pack_window's header: start (s), points n, stroke-phase table lengths (0: none).
-_HEAD = 4
+# The first 14 are ``law.Command``'s fields in its order (flags as 0/1), then the
+# reference's, then the crank frequency in force and the crossfade weight of the tick.
+OUT_FIELDS = ('alpha', 'phi', 'alpha_dot', 'phi_dot', 'theta', 'j_alpha', 'j_phi', 'u1', 'u2',
+              'u1_dot', 'u2_dot', 'singular', 'speed_saturated', 'accel_saturated',
+              'theta_desired', 'theta_dot_desired', 'frequency', 'weight')
+LAW_COLUMNS = tuple(OUT_FIELDS.index(f) for f in LAW_FIELDS)
+# pack_window's header: start (s), points n, stroke-phase table lengths (0: none), ϕd and
+# the beat frequency per mechanism.
+WINDOW_HEAD = 8
+# The reference kinds of ``tick``; ``pack_reference`` says what each needs.
+WINDOW, HOLD, BLEND = 0.0, 1.0, 2.0
+# The start's plan takes this fraction of the crossfade; the rest crossfades it into the window.
+PLAN = 0.75
+# ``StartMotion.params``: what ``start_at`` needs.
+START_FIELDS = ('t0', 'T', 'alpha0', 'phi0', 'phi_end', 'w0', 'w1', 'ramp_delay',
+                'ramp_length', 'delta', 'advance')
+# pack_reference's layout: kind, crossfade start, length, planned (0/1), the crank frequency
+# at its start (2); Coast's t0, τ, edge, states (2 × 4), frequencies (2); ϕd of the hold (2);
+# per mechanism a plan: present (0/1) and START_FIELDS.
+(R_KIND, R_BLEND_START, R_BLEND_TIME, R_PLANNED, R_F0) = range(5)
+R_COAST = R_F0 + 2
+R_HOLD_F = R_COAST + 3 + 8
+R_HOLD_PHI = R_HOLD_F + 2
+R_PLAN = R_HOLD_PHI + 2
+_PLAN_SIZE = 1 + len(START_FIELDS)
+REFERENCE_SIZE = R_PLAN + 2 * _PLAN_SIZE
 
 
 def law_constants(config, phi_limit, geometry):
@@ -39,8 +65,15 @@ def law_constants(config, phi_limit, geometry):
 
 @jitable
 def theta_jacobian(c, alpha, phi):
-    """(θ, Jα, Jϕ): ``Geometry.theta_jacobian_scalar``, its formulas and operation order."""
-    L, L2, b2, half_inv_a = c[K], c[K + 1], c[K + 2], c[K + 3]
+    """(θ, Jα, Jϕ) for the law constants ``c``."""
+    return theta_jacobian_of(c, K, alpha, phi)
+
+
+@jitable
+def theta_jacobian_of(k, o, alpha, phi):
+    """(θ, Jα, Jϕ) for the geometry's (L, L², 2b, 1/(2a)) at k[o:o + 4] (``Geometry._k``):
+    ``Geometry.theta_jacobian_scalar``, its formulas and operation order."""
+    L, L2, b2, half_inv_a = k[o], k[o + 1], k[o + 2], k[o + 3]
     s, co = math.sin(alpha), math.cos(alpha)
     sp = math.sin(phi)
     bs = b2 * sp
@@ -153,11 +186,85 @@ def linear(t0, t1, y0, y1, t):
     return y0 + (y1 - y0) * (t - t0) / (t1 - t0)
 
 
+@jitable
+def smoothstep(tau):
+    """The quintic smoothstep S(τ) of ``waveforms.smoothstep``, τ clamped to [0, 1]: the
+    crossfade weight."""
+    tau = min(max(tau, 0.0), 1.0)
+    return tau * tau * tau * (10.0 + tau * (6.0 * tau - 15.0))
+
+
+@jitable
+def coast_at(k, o, t0, tau, edge, alpha0, phi0, alpha_dot, phi_dot0, t):
+    """(θ, θ̇) at t of one mechanism's measured motion carried on from t0 (``coast``): the
+    crank at its rate, ϕ̇ decaying with τ, ϕ stopped at ``edge``; geometry at k[o:o + 4]."""
+    decay = math.exp(-max(t - t0, 0.0) / tau)
+    phi = phi0 + phi_dot0 * tau * (1.0 - decay)
+    phi_dot = phi_dot0 * decay
+    if abs(phi) >= edge:
+        phi, phi_dot = math.copysign(edge, phi), 0.0
+    theta, j_alpha, j_phi = theta_jacobian_of(k, o, alpha0 + alpha_dot * (t - t0), phi)
+    return theta, j_alpha * alpha_dot + j_phi * phi_dot
+
+
+@jitable
+def smooth(x):
+    """S(x), S'(x) and ∫₀ˣS of the quintic smoothstep, x clamped to [0, 1]."""
+    x = min(max(x, 0.0), 1.0)
+    x2 = x * x
+    return (x2 * x * (10.0 + x * (6.0 * x - 15.0)), 30.0 * x2 * ((1.0 - x) * (1.0 - x)),
+            x2 * x2 * (2.5 + x * (x - 3.0)))
+
+
+@jitable
+def bump(x):
+    """60x³(1−x)² (unit area) and its integral from 0."""
+    x = min(max(x, 0.0), 1.0)
+    x2 = x * x
+    return 60.0 * x2 * x * ((1.0 - x) * (1.0 - x)), x2 * x2 * (15.0 + x * (10.0 * x - 24.0))
+
+
+@jitable
+def ramp(delay, length, x):
+    """R(x) in [0, 1] and ∫₀ˣR of a start's rate ramp: S over [delay, delay + length]."""
+    if x <= delay:
+        return 0.0, 0.0
+    y = (x - delay) / length
+    if y >= 1.0:
+        return 1.0, length * smooth(1.0)[2] + (x - delay - length)
+    s, _, s_int = smooth(y)
+    return s, length * s_int
+
+
+@jitable
+def start_at(p, o, t):
+    """(α, ϕ, α̇, ϕ̇) at t of the start's plan ``StartMotion`` with ``START_FIELDS`` at
+    p[o:] (held at the end state beyond t0 + T)."""
+    t0, T, alpha0, phi0, phi_end = p[o], p[o + 1], p[o + 2], p[o + 3], p[o + 4]
+    w0, w1, delta, advance = p[o + 5], p[o + 6], p[o + 9], p[o + 10]
+    x = (t - t0) / T
+    if x >= 1.0:
+        return alpha0 + advance + w1 * (t - t0 - T), phi_end, w1, 0.0
+    x = max(x, 0.0)
+    r, r_int = ramp(p[o + 7], p[o + 8], x)
+    b, b_int = bump(x)
+    alpha_dot = w0 + (w1 - w0) * r + delta / T * b
+    progress = (w0 * x + (w1 - w0) * r_int) * T + delta * b_int
+    if advance > 0.0:
+        q, dq, _ = smooth(progress / advance)
+        phi_dot = (phi_end - phi0) * dq * alpha_dot / advance
+    else:
+        q, phi_dot = 1.0, 0.0
+    return alpha0 + progress, phi0 + (phi_end - phi0) * q, alpha_dot, phi_dot
+
+
 def pack_window(window):
-    """One flat float array of a mechanism-space window for ``track``: the header, the times,
-    θ* and θ̇* of both mechanisms, then each stroke-phase table (times, ψ)."""
+    """One flat float array of a mechanism-space window for ``tick``: the header (with its
+    ``phi_desired`` and ``frequency``), the times, θ* and θ̇* of both mechanisms, then each
+    stroke-phase table (times, ψ)."""
     tables = [t if t is not None else ([], []) for t in window.phase_tables]
-    head = [window.start, len(window._t), len(tables[0][0]), len(tables[1][0])]
+    head = [window.start, len(window._t), len(tables[0][0]), len(tables[1][0]),
+            *window.phi_desired, *window.frequency]
     parts = [head, window._t, window.positions[0], window.positions[1], window.velocities[0],
              window.velocities[1]]
     for times, psi in tables:
@@ -165,10 +272,35 @@ def pack_window(window):
     return np.concatenate([np.asarray(p, dtype=float) for p in parts])
 
 
+def pack_reference(kind, hold=None, blend=None, starts=None):
+    """The ``ref`` array of ``tick``. HOLD: the Coast ``hold`` and its ϕd (hold, phi_desired);
+    BLEND: that and (start, length, frequency at the start) of the crossfade into the window,
+    ``starts`` the plan per mechanism (StartMotion or None) or None: unplanned; WINDOW: none."""
+    ref = np.zeros(REFERENCE_SIZE)
+    ref[R_KIND] = kind
+    if hold is not None:
+        coast, phi_desired = hold
+        ref[R_COAST:R_COAST + 3] = coast.t0, coast.tau, coast.edge
+        ref[R_COAST + 3:R_HOLD_F] = [x for state in coast.states for x in state]
+        ref[R_HOLD_F:R_HOLD_PHI] = coast.frequency
+        ref[R_HOLD_PHI:R_PLAN] = phi_desired
+    if blend is not None:
+        ref[R_BLEND_START], ref[R_BLEND_TIME], f0 = blend
+        ref[R_F0:R_F0 + 2] = f0
+    if starts is not None:
+        ref[R_PLANNED] = 1.0
+        for m, start in enumerate(starts):
+            if start is not None:
+                o = R_PLAN + m * _PLAN_SIZE
+                ref[o] = 1.0
+                ref[o + 1:o + _PLAN_SIZE] = start.params
+    return ref
+
+
 @jitable
 def _at(w, n, x):
     """(index, segment length, s) of the Hermite segment holding x (clamped) in window w."""
-    times = w[_HEAD:_HEAD + n]
+    times = w[WINDOW_HEAD:WINDOW_HEAD + n]
     i = np.searchsorted(times, x, side='right') - 1
     i = min(max(i, 0), n - 2)
     t0, t1 = times[i], times[i + 1]
@@ -180,9 +312,9 @@ def _at(w, n, x):
 def _sample(w, n, t, m):
     """(θ*, θ̇*) of mechanism m at t, as ``Window.at``."""
     local = t - w[0]
-    x = clip(local, w[_HEAD], w[_HEAD + n - 1])
+    x = clip(local, w[WINDOW_HEAD], w[WINDOW_HEAD + n - 1])
     i, h, s = _at(w, n, x)
-    y, v = _HEAD + n + m * n, _HEAD + 3 * n + m * n
+    y, v = WINDOW_HEAD + n + m * n, WINDOW_HEAD + 3 * n + m * n
     theta, theta_dot = hermite_segment(h, s, w[y + i], w[v + i], w[y + i + 1], w[v + i + 1])
     return theta, (theta_dot if x == local else 0.0)
 
@@ -193,40 +325,83 @@ def _phase(w, n, m, t):
     size = int(w[2 + m])
     if size == 0:
         return 0.0, False
-    first = _HEAD + 5 * n + (0 if m == 0 else 2 * int(w[2]))
+    first = WINDOW_HEAD + 5 * n + (0 if m == 0 else 2 * int(w[2]))
     times = w[first:first + size]
     i = min(max(np.searchsorted(times, t, side='right') - 1, 0), size - 2)
     psi = first + size + i
     return linear(times[i], times[i + 1], w[psi], w[psi + 1], t), True
 
 
-def _track(c, laws, measured, window, phi_desired, frequency, out):
-    """Both mechanisms' tick at t = measured[0] on the window in force (``Tracker._reference``
-    and ``MechanismLaw.step`` without a blend)."""
-    t, n, dt = measured[0], int(window[1]), c[DT]
+@jitable
+def _coast(c, ref, m, t):
+    s = R_COAST + 3 + 4 * m
+    return coast_at(c, K, ref[R_COAST], ref[R_COAST + 1], ref[R_COAST + 2], ref[s], ref[s + 1],
+                    ref[s + 2], ref[s + 3], t)
+
+
+def _tick(c, measured, window, ref, out):
+    """Both mechanisms' tick at t = measured[0] on the reference ``ref`` (``Tracker._reference``,
+    ``Tracker._nominal`` and ``MechanismLaw.step`` for the held motion, the start's crossfade
+    and the window alone)."""
+    t, dt, kind = measured[0], c[DT], ref[R_KIND]
+    n = int(window[1])
+    w = w_next = 1.0
+    if kind == BLEND:
+        x = (t - ref[R_BLEND_START]) / ref[R_BLEND_TIME]
+        y = x + dt / ref[R_BLEND_TIME]
+        if ref[R_PLANNED] != 0.0:
+            x, y = (x - PLAN) / (1.0 - PLAN), (y - PLAN) / (1.0 - PLAN)
+        w, w_next = smoothstep(x), smoothstep(y)
     for m in range(2):
-        theta_star, theta_dot = _sample(window, n, t, m)
-        theta_next = _sample(window, n, t + dt, m)[0]
-        phase, locked = _phase(window, n, m, t)
-        row = laws[m]
-        (alpha, phi, alpha_dot, phi_dot, theta, u1_dot, u2_dot, j_alpha, j_phi, singular,
-         speed_sat, accel_sat) = law_step(c, row[0], row[1], row[2], row[3], row[4], row[5],
-                                          row[6], theta_star, theta_next, phi_desired[m],
-                                          frequency[m], measured[1 + 2 * m],
-                                          measured[2 + 2 * m], phase, locked, False, 0.0,
-                                          0.0)
         o = out[m]
-        o[0], o[1], o[2], o[3], o[4], o[5], o[6] = (alpha, phi, alpha_dot, phi_dot, theta,
-                                                    u1_dot, u2_dot)
-        for k in range(7):
-            row[k] = o[k]
-        o[7], o[8] = j_alpha, j_phi
-        o[9] = 1.0 if singular else 0.0
-        o[10] = 1.0 if speed_sat else 0.0
-        o[11] = 1.0 if accel_sat else 0.0
-        o[12], o[13] = theta_star, theta_dot
+        theta_m, phi_m = measured[1 + 2 * m], measured[2 + 2 * m]
+        given, alpha_dot_0, phi_dot_0 = False, 0.0, 0.0
+        if kind == HOLD:
+            theta_star, theta_dot = _coast(c, ref, m, t)
+            theta_next = _coast(c, ref, m, t + dt)[0]
+            phase, locked = 0.0, False
+            frequency, phi_desired = ref[R_HOLD_F + m], ref[R_HOLD_PHI + m]
+            given, alpha_dot_0 = True, TWO_PI * frequency
+            phi_dot_0 = c[K_PHI] * (phi_desired - phi_m)
+        else:
+            theta_star, theta_dot = _sample(window, n, t, m)
+            theta_next = _sample(window, n, t + dt, m)[0]
+            phase, locked = _phase(window, n, m, t)
+            phi_desired, frequency = window[4 + m], window[6 + m]
+            if kind == BLEND:
+                p = R_PLAN + m * _PLAN_SIZE
+                if ref[R_PLANNED] != 0.0 and ref[p] != 0.0:
+                    alpha, phi, alpha_dot, phi_dot = start_at(ref, p + 1, t)
+                    old, j_alpha, j_phi = theta_jacobian(c, alpha, phi)
+                    old_dot = j_alpha * alpha_dot + j_phi * phi_dot
+                    alpha_next, phi_next, _, _ = start_at(ref, p + 1, t + dt)
+                    old_next = theta_jacobian(c, alpha_next, phi_next)[0]
+                    if w < 1.0:     # the plan's rates, pulled onto it (dropped once w = 1)
+                        given = True
+                        alpha_dot_0 = alpha_dot + c[K_ALPHA] * (alpha - o[0])
+                        phi_dot_0 = phi_dot + c[K_PHI] * (phi - phi_m)
+                else:
+                    old, old_dot = _coast(c, ref, m, t)
+                    old_next = _coast(c, ref, m, t + dt)[0]
+                theta_next = old_next + w_next * (theta_next - old_next)
+                theta_star = old + w * (theta_star - old)
+                theta_dot = old_dot + w * (theta_dot - old_dot)
+                f0 = ref[R_F0 + m]
+                frequency = f0 + w * (frequency - f0)
+        (alpha, phi, alpha_dot, phi_dot, theta, u1_dot, u2_dot, j_alpha, j_phi, singular,
+         speed_sat, accel_sat) = law_step(c, o[0], o[1], o[2], o[3], o[4], o[9], o[10],
+                                          theta_star, theta_next, phi_desired, frequency,
+                                          theta_m, phi_m, phase, locked, given, alpha_dot_0,
+                                          phi_dot_0)
         half = theta + phi
-        o[14], o[15] = alpha - HALF_PI - half, alpha - HALF_PI + half
+        o[0], o[1], o[2], o[3], o[4] = alpha, phi, alpha_dot, phi_dot, theta
+        o[5], o[6] = j_alpha, j_phi
+        o[7], o[8] = alpha - HALF_PI - half, alpha - HALF_PI + half
+        o[9], o[10] = u1_dot, u2_dot
+        o[11] = 1.0 if singular else 0.0
+        o[12] = 1.0 if speed_sat else 0.0
+        o[13] = 1.0 if accel_sat else 0.0
+        o[14], o[15], o[16], o[17] = theta_star, theta_dot, frequency, w
 
 
-track = compiled(_track)
+tick = compiled(_tick)

@@ -23,25 +23,12 @@ nominal rates, so the law's null-space motion follows the plan.
 """
 import math
 
+from robur_control.kernel import bump, ramp, start_at
+
 TWO_PI = 2.0 * math.pi
 _GRID = [i / 100.0 for i in range(101)]
 MIN_AREA = 0.15     # the rate's ramp takes at least 30 % of the start (bounded acceleration)
 MARGIN = 0.7        # ϕ̇ takes at most this of the motors' speed α̇(1 − |Jα|): room for feedback
-
-
-def _smooth(x):
-    """S(x), S'(x) and ∫₀ˣS of the quintic smoothstep, x clamped to [0, 1]."""
-    x = min(max(x, 0.0), 1.0)
-    x2 = x * x
-    return (x2 * x * (10.0 + x * (6.0 * x - 15.0)), 30.0 * x2 * (1.0 - x) ** 2,
-            x2 * x2 * (2.5 + x * (x - 3.0)))
-
-
-def _bump(x):
-    """60x³(1−x)² (unit area) and its integral from 0."""
-    x = min(max(x, 0.0), 1.0)
-    x2 = x * x
-    return 60.0 * x2 * x * (1.0 - x) ** 2, x2 * x2 * (15.0 + x * (10.0 * x - 24.0))
 
 
 def plan(geometry, t0, duration, *args):
@@ -95,6 +82,9 @@ class StartMotion:
                 delta += TWO_PI
             self.delta = delta
             self.advance = free + delta
+        # What ``kernel.start_at`` reads (``kernel.START_FIELDS``).
+        self.params = (t0, duration, alpha0, phi0, phi_end, self.w0, self.w1,
+                       *(self.ramp or (0.0, 1.0)), self.delta, self.advance)
 
     def ramp_turns(self):
         """The turns k whose advance a ramp can fly, most first."""
@@ -116,33 +106,10 @@ class StartMotion:
                 return False
         return True
 
-    def _ramp(self, x):
-        """R(x) in [0, 1] and ∫₀ˣR of the rate's ramp."""
-        d, r = self.ramp or (0.0, 1.0)
-        if x <= d:
-            return 0.0, 0.0
-        y = (x - d) / r
-        if y >= 1.0:
-            return 1.0, r * _smooth(1.0)[2] + (x - d - r)
-        s, _, s_int = _smooth(y)
-        return s, r * s_int
-
     def _rate(self, x, delta):
-        return self.w0 + (self.w1 - self.w0) * self._ramp(x)[0] + delta / self.T * _bump(x)[0]
+        return (self.w0 + (self.w1 - self.w0) * ramp(*(self.ramp or (0.0, 1.0)), x)[0]
+                + delta / self.T * bump(x)[0])
 
     def at(self, t):
         """(α, ϕ, α̇, ϕ̇) at t (held at the end state beyond t0 + duration)."""
-        x = (t - self.t0) / self.T
-        if x >= 1.0:
-            alpha = self.alpha0 + self.advance + self.w1 * (t - self.t0 - self.T)
-            return alpha, self.phi_end, self.w1, 0.0
-        x = max(x, 0.0)
-        r, r_int = self._ramp(x)
-        b, b_int = _bump(x)
-        alpha_dot = self.w0 + (self.w1 - self.w0) * r + self.delta / self.T * b
-        progress = (self.w0 * x + (self.w1 - self.w0) * r_int) * self.T + self.delta * b_int
-        p, dp, _ = _smooth(progress / self.advance) if self.advance > 0.0 else (1.0, 0.0, 0.0)
-        phi = self.phi0 + (self.phi_end - self.phi0) * p
-        phi_dot = ((self.phi_end - self.phi0) * dp * alpha_dot / self.advance
-                   if self.advance > 0.0 else 0.0)
-        return self.alpha0 + progress, phi, alpha_dot, phi_dot
+        return start_at(self.params, 0, t)

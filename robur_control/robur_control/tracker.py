@@ -29,6 +29,8 @@ from robur_kinematics import rear_for_incidence
 from robur_control import kernel
 from robur_control.blend import Transition
 from robur_control.coast import Coast
+from robur_control.kernel import BLEND, HOLD, LAW_COLUMNS, PLAN, WINDOW, pack_reference
+from robur_control.kernel import smoothstep as _weight
 from robur_control.law import Command, MechanismLaw
 from robur_control.start import plan
 from robur_control.window import NS, Window, stroke_phase
@@ -37,8 +39,6 @@ STATES = ('waiting_for_joint_states', 'waiting_for_trajectory', 'ready', 'tracki
 MEASUREMENTS = ('wing_encoders', 'motor_angles')
 HALF_PI = 0.5 * math.pi
 TWO_PI = 2.0 * math.pi
-# The start's plan takes this fraction of start_blend; the rest crossfades it into the window.
-PLAN = 0.75
 # Keep ϕd this far inside the reachable amplitude when a rest angle sets it.
 _REST_MARGIN = 0.05
 
@@ -84,7 +84,8 @@ class Tracker:
     """Both mechanisms' laws, the reference in force and the controller state."""
 
     def __init__(self, geometry, law_config, config, compiled=True):
-        """compiled: run the steady tracking tick in ``kernel.track`` (when numba is there)."""
+        """compiled: run the armed ticks of the hold, the start and tracking in ``kernel.tick``
+        (when numba is there)."""
         self.g, self.law_config, self.c = geometry, law_config, config
         self.state = STATES[0]
         self.laws = None
@@ -110,23 +111,28 @@ class Tracker:
         # Largest |θ| the laws can reach: eq (7) at their |ϕ| limit.
         self.reach = float(geometry.amplitude_for_phase(min(law_config.max_phi,
                                                             geometry.phi_max)))
-        self.compiled = compiled and kernel.track is not None
+        self.compiled = compiled and kernel.tick is not None
         if self.compiled:
             self._constants = np.array(kernel.law_constants(
                 law_config, min(law_config.max_phi, geometry.phi_max), geometry))
-            self._law_rows = np.zeros((2, len(kernel.LAW_FIELDS)))
+            # One row of kernel.OUT_FIELDS per mechanism; its law columns carry the laws'
+            # state between compiled ticks (refilled from the laws after any other tick).
             self._out = np.zeros((2, len(kernel.OUT_FIELDS)))
+            self._synced = False
+            self._ref = self._ref_window = pack_reference(WINDOW)
+            self._no_window = np.zeros(kernel.WINDOW_HEAD)
             self._warm_up()
 
     def _warm_up(self):
-        """Compile ``kernel.track`` (or load it from the cache) now, not at the first tick."""
+        """Compile ``kernel.tick`` (or load it from the cache) now, not at the first tick."""
         times = np.arange(3) * 0.1
         still = np.zeros((2, 3))
         window = Window(0, times, still, still)
-        window.phase_tables = (None, None)
-        kernel.track(self._constants, np.array([[1.0, 0.5, 0, 0, 0, 0, 0]] * 2),
-                     np.array([0.05, 0.0, 0.5, 0.0, 0.5]), kernel.pack_window(window),
-                     np.zeros(2), np.zeros(2), np.zeros_like(self._out))
+        window.phase_tables, window.phi_desired, window.frequency = (None, None), (0, 0), (0, 0)
+        out = np.zeros_like(self._out)
+        out[:, :2] = 1.0, 0.5
+        kernel.tick(self._constants, np.array([0.05, 0.0, 0.5, 0.0, 0.5]),
+                    kernel.pack_window(window), self._ref_window, out)
 
     # -- inputs ------------------------------------------------------------------
 
@@ -154,7 +160,6 @@ class Tracker:
         mech.phase_tables = (mech.phase_table(0), mech.phase_table(1))
         if self.compiled:
             mech.packed = kernel.pack_window(mech)
-            mech.targets = np.array(mech.phi_desired), np.array(mech.frequency)
         if self.window is None or mech.start_ns > self.window.start_ns:
             self.previous = self.window
         self.window = mech
@@ -211,8 +216,11 @@ class Tracker:
         if not self.armed:
             self._start_from(t, measured, self.rates(measured, measurement.u_dot))
         self._update_state(t, t_ns)
-        if self.compiled and self.state == 'tracking' and self.blend_from is None:
-            return self._track_compiled(t, t_ns, measured)
+        if self.compiled:
+            kind = self._compiled_kind()
+            if kind is not None:
+                return self._tick_compiled(t, t_ns, measured, kind)
+            self._synced = False    # the laws step in Python: the kernel's copy is stale
         theta_star, theta_next, theta_dot, frequency, phi_desired, tables = self._reference(t,
                                                                                             t_ns)
         commands = [law.step(theta_star[i], theta_next[i], phi_desired[i], frequency[i],
@@ -224,30 +232,49 @@ class Tracker:
                          'rest' if self.state == 'resting' else self.law_config.mode)
         return self.last
 
-    def _track_compiled(self, t, t_ns, measured):
-        """The tracking tick of ``_reference`` and both ``MechanismLaw.step`` in ``kernel.track``
-        (the same arithmetic), the laws' state carried in and out."""
-        window = self._covering(t_ns)
-        self.phi_desired, self.frequency = window.phi_desired, window.frequency
-        self.plan = None   # no start plan after the blend (as ``_reference``)
-        rows, out = self._law_rows, self._out
-        laws = self.laws
-        for i, law in enumerate(laws):
-            rows[i] = (law.alpha, law.phi, law.alpha_dot, law.phi_dot, law.theta) + law.u_dot
+    def _compiled_kind(self):
+        """The ``kernel.tick`` reference kind of this tick, None: the interpreted tick (the
+        rest motion, and a crossfade out of it)."""
+        if self.state == 'tracking':
+            if self.blend_from is None:
+                return WINDOW
+            if self.blend_from is self.hold:
+                return BLEND
+        elif self.state == STATES[1]:
+            return HOLD
+        return None
+
+    def _tick_compiled(self, t, t_ns, measured, kind):
+        """``_reference``, ``_nominal`` and both ``MechanismLaw.step`` in ``kernel.tick`` (the
+        same arithmetic), the laws' state carried in ``_out`` and copied back to them."""
+        out, laws = self._out, self.laws
+        if not self._synced:
+            for i, law in enumerate(laws):
+                out[i, LAW_COLUMNS] = (law.alpha, law.phi, law.alpha_dot, law.phi_dot,
+                                       law.theta) + tuple(law.u_dot)
+            self._synced = True
+        if kind == HOLD:
+            packed, ref = self._no_window, self._ref
+        else:
+            window = self._covering(t_ns)
+            packed, ref = window.packed, (self._ref if kind == BLEND else self._ref_window)
+            self.phi_desired = window.phi_desired
         (theta_f, phi_f, _), (theta_r, phi_r, _) = measured
-        kernel.track(self._constants, rows, np.array((t, theta_f, phi_f, theta_r, phi_r)),
-                     window.packed, *window.targets, out)
+        kernel.tick(self._constants, np.array((t, theta_f, phi_f, theta_r, phi_r)), packed, ref,
+                    out)
+        front, rear = rows = out.tolist()
         commands = []
-        for law, o in zip(laws, out.tolist()):
-            (law.alpha, law.phi, law.alpha_dot, law.phi_dot, law.theta, u1_dot, u2_dot, j_alpha,
-             j_phi, singular, speed_sat, accel_sat, _, _, u1, u2) = o
-            law.u_dot = (u1_dot, u2_dot)
-            commands.append(Command(law.alpha, law.phi, law.alpha_dot, law.phi_dot, law.theta,
-                                    j_alpha, j_phi, u1, u2, u1_dot, u2_dot, singular != 0.0,
-                                    speed_sat != 0.0, accel_sat != 0.0))
-        self.last = Tick(commands, out[:, 12].tolist(), out[:, 13].tolist(), [theta_f, theta_r],
-                         self.phi_desired,
-                         self.law_config.mode)
+        for law, o in zip(laws, rows):
+            law.alpha, law.phi, law.alpha_dot, law.phi_dot, law.theta = o[:5]
+            law.u_dot = (o[9], o[10])
+            commands.append(Command(*o[:11], o[11] != 0.0, o[12] != 0.0, o[13] != 0.0))
+        if kind != HOLD:
+            self.frequency = (front[16], rear[16])
+            if kind == BLEND and front[17] >= 1.0:
+                self.blend_from = self.starts = None
+        self.plan = None    # (the start's plan at this tick: only the interpreted tick keeps it)
+        self.last = Tick(commands, [front[14], rear[14]], [front[15], rear[15]],
+                         [theta_f, theta_r], self.phi_desired, self.law_config.mode)
         return self.last
 
     def _follow(self, t_ns, measured, rates):
@@ -278,6 +305,9 @@ class Tracker:
         self.hold_start, self.frequency = t, self.hold.frequency
         self.phi_desired = tuple(m[1] for m in measured)
         self.armed, self.state, self.rest_reference, self.blend_from = True, STATES[1], None, None
+        if self.compiled:
+            self._synced = False
+            self._ref = pack_reference(HOLD, (self.hold, self.phi_desired))
 
     def _fresh(self, t, t_ns):
         return self._covering(t_ns) is not None and t - self.last_window_time <= self.c.timeout
@@ -297,6 +327,10 @@ class Tracker:
             self.blend_start, self.blend_frequency, self.state = t, self.frequency, 'tracking'
             self.rest_reference, self.blend_time = None, self.c.start_blend
             self.starts = self._plan_start(t, self._covering(t_ns))
+            if self.compiled and self.blend_from is self.hold:
+                self._ref = pack_reference(BLEND, (self.hold, self.phi_desired),
+                                           (t, self.blend_time, self.blend_frequency),
+                                           self.starts)
         elif self.state == 'tracking' and not fresh:
             self._start_rest(t)
         elif (self.state == STATES[1] and self.hold.moving
@@ -399,8 +433,3 @@ class Tracker:
         return ((theta, g.theta_jacobian_scalar(alpha_next, phi_next)[0]),
                 j_alpha * alpha_dot + j_phi * phi_dot)
 
-
-def _weight(tau):
-    """The quintic smoothstep S(τ) of ``waveforms.smoothstep``, for one float."""
-    tau = min(max(tau, 0.0), 1.0)
-    return tau * tau * tau * (10.0 + tau * (6.0 * tau - 15.0))

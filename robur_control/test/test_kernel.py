@@ -17,7 +17,7 @@ WAVE = Periodic(SinusoidShape((0.35, 0.1), lag=(0.0, 0.5 * math.pi)), PhaseClock
 # A faster, larger stroke later on: the speed and acceleration limits clip it.
 HARD = Periodic(SinusoidShape((0.55, 0.3), lag=(0.0, 0.5 * math.pi)), PhaseClock(9.0))
 
-needs_numba = pytest.mark.skipif(kernel.track is None, reason='numba is not installed')
+needs_numba = pytest.mark.skipif(kernel.tick is None, reason='numba is not installed')
 
 
 def fly(tracker, ticks=2600):
@@ -69,3 +69,53 @@ def test_remainder_is_math_remainder_within_an_ulp():
         assert abs(kernel.remainder(x, 2 * math.pi) - math.remainder(x, 2 * math.pi)) <= 1e-15
     # An exact tie goes to +y/2 here (math.remainder rounds to the even quotient): same size.
     assert kernel.remainder(-math.pi, 2 * math.pi) == math.pi
+
+
+def fly_start(tracker, alpha, phi, u_dot, wave, ticks=800, arm=5):
+    """Disarmed, armed at tick ``arm`` on the given motion (held or moving), windows every
+    50 ms from 50 ms (the generator's refresh): the hold, the planned start, tracking; on a
+    plant a tick behind the command. Every tick's outputs, and the kernel kinds flown."""
+    state = list(zip(alpha, phi))
+    speeds = list(u_dot)
+    rows, kinds = [], set()
+    for k in range(ticks):
+        if k and k % 50 == 0:
+            tracker.accept_window(sample(wave, k * MS, 5 * MS, 101), k * 1e-3)
+        u = [float(x) for a, p in state for x in G.motor_angles(a, p)]
+        theta = [float(G.theta(a, p)) for a, p in state]
+        result = tracker.tick(k * MS, Measurement(u, theta[0], float(
+            incidence_from_rear(theta[0], theta[1], 'direct')), speeds), k >= arm)
+        if tracker.compiled and k >= arm:
+            kinds.add((tracker.state, tracker.starts is not None))
+        state = [(0.5 * (a + c.alpha), 0.5 * (p + c.phi))
+                 for (a, p), c in zip(state, result.commands)]
+        speeds = [0.5 * (s + v) for s, v in zip(speeds, (x for c in result.commands
+                                                         for x in (c.u1_dot, c.u2_dot)))]
+        rows.append([float(x) for c in result.commands for x in c]
+                    + list(result.theta_desired) + list(result.theta_dot_desired)
+                    + list(result.theta_measured) + list(result.phi_desired)
+                    + list(tracker.frequency))
+    return np.array(rows), kinds
+
+
+@needs_numba
+def test_the_compiled_start_equals_the_interpreted_one_from_random_states():
+    """The hold, the start's plan and its crossfade into the window (``kernel.tick``'s HOLD
+    and BLEND), from random held and moving states on both branches, held to 1e-10."""
+    rng = np.random.default_rng(13)
+    wave = Periodic(SinusoidShape((0.3, 0.08), lag=(0.0, 0.5 * math.pi)), PhaseClock(4.5))
+    kinds_seen = set()
+    for k in range(10):
+        alpha = rng.uniform(0.0, 2.0 * math.pi, 2)
+        phi = rng.uniform(-1.0, 1.0, 2)
+        u_dot = rng.uniform(-8.0, 8.0, 4) if k % 2 else np.zeros(4)
+        config = LawConfig(mode='paper' if k == 3 else 'redundant', max_motor_speed=42.9,
+                           phi_branch=(1.0, -1.0, 0.0)[k % 3])
+        runs = [fly_start(Tracker(G, config, TrackerConfig(), compiled=compiled), alpha, phi,
+                          u_dot, wave) for compiled in (True, False)]
+        (a, kinds), (b, _) = runs
+        kinds_seen |= kinds
+        assert np.abs(a - b).max() <= 1e-10, (k, np.abs(a - b).max())
+    # held, crossfading along a plan, then tracking alone
+    assert {('waiting_for_trajectory', False), ('tracking', True),
+            ('tracking', False)} <= kinds_seen
