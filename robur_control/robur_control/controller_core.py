@@ -96,10 +96,10 @@ def measurement_from(names, position, velocity, mode):
     ``mode``: the ``measurement`` parameter (the wing angles are read only from the wing
     encoders); speeds missing (no velocity per name) read as 0.
     """
-    if names == _JOINT_ORDER and len(position) == len(names):
+    if names == _JOINT_ORDER and len(position) == 6:
         # The simulator's (and usual) order: read by index, no look-ups.
         u = list(position[:4])
-        u_dot = list(velocity[:4]) if len(velocity) == len(names) else [0.0] * 4
+        u_dot = list(velocity[:4]) if len(velocity) == 6 else [0.0] * 4
         wings = (position[4], position[5]) if mode == 'wing_encoders' else (0.0, 0.0)
     else:
         values = dict(zip(names, position))
@@ -111,8 +111,11 @@ def measurement_from(names, position, velocity, mode):
                 if mode == 'wing_encoders' else (0.0, 0.0)
         except KeyError as missing:
             return None, f'joint state without {missing}'
-    if not (all(map(math.isfinite, u)) and all(map(math.isfinite, u_dot))
-            and all(map(math.isfinite, wings))):
+    # One sum is finite when every value is (else look closer: an overflow is no rejection).
+    total = sum(u) + sum(u_dot) + wings[0] + wings[1]
+    if total - total != 0.0 and not (all(map(math.isfinite, u))
+                                     and all(map(math.isfinite, u_dot))
+                                     and all(map(math.isfinite, wings))):
         return None, 'joint state with a NaN or infinite value'
     return Measurement(u, *wings, u_dot), None
 
@@ -130,13 +133,15 @@ def command_values(result):
 
 def wing_state_rows(g, result):
     """(front, rear) tuples of the /wing/state values, ``MECHANISM_FIELDS`` order."""
+    L, two_a, two_b = g.L, 2.0 * g.a, 2.0 * g.b
     rows = []
-    for i, c in enumerate(result.commands):
-        lam = g.L - 2.0 * g.a * math.sin(c.theta)  # eq (4) inverted
-        rows.append((c.alpha, c.alpha_dot, c.phi, c.phi_dot, float(result.phi_desired[i]),
-                     c.theta, float(result.theta_measured[i]), float(result.theta_desired[i]),
-                     float(result.theta_dot_desired[i]), lam, c.j_alpha, c.j_phi,
-                     g.L - 2.0 * g.b * abs(math.cos(c.alpha) * math.sin(c.phi)),
-                     2.0 * g.a - abs(g.L - lam), 1.0 + c.j_phi, bool(c.singular),
+    for c, phi_desired, theta_measured, theta_desired, theta_dot_desired in zip(
+            result.commands, result.phi_desired, result.theta_measured, result.theta_desired,
+            result.theta_dot_desired):
+        lam = L - two_a * math.sin(c.theta)  # eq (4) inverted
+        rows.append((c.alpha, c.alpha_dot, c.phi, c.phi_dot, float(phi_desired), c.theta,
+                     float(theta_measured), float(theta_desired), float(theta_dot_desired), lam,
+                     c.j_alpha, c.j_phi, L - two_b * abs(math.cos(c.alpha) * math.sin(c.phi)),
+                     two_a - abs(L - lam), 1.0 + c.j_phi, bool(c.singular),
                      bool(c.speed_saturated), bool(c.accel_saturated)))
     return rows

@@ -263,9 +263,9 @@ def pack_window(window):
     ``phi_desired`` and ``frequency``), the times, θ* and θ̇* of both mechanisms, then each
     stroke-phase table (times, ψ)."""
     tables = [t if t is not None else ([], []) for t in window.phase_tables]
-    head = [window.start, len(window._t), len(tables[0][0]), len(tables[1][0]),
+    head = [window.start, len(window.times), len(tables[0][0]), len(tables[1][0]),
             *window.phi_desired, *window.frequency]
-    parts = [head, window._t, window.positions[0], window.positions[1], window.velocities[0],
+    parts = [head, window.times, window.positions[0], window.positions[1], window.velocities[0],
              window.velocities[1]]
     for times, psi in tables:
         parts += [times, psi]

@@ -107,6 +107,8 @@ class Tracker:
         self.rest_start = 0.0
         self.rest_frequency = (0.0, 0.0)
         self.dt = law_config.period
+        self.period_ns = round(self.dt * NS)
+        self._encoders = config.measurement == 'wing_encoders'
         self.last = None            # last Tick
         # Largest |θ| the laws can reach: eq (7) at their |ϕ| limit.
         self.reach = float(geometry.amplitude_for_phase(min(law_config.max_phi,
@@ -143,19 +145,18 @@ class Tracker:
 
     def accept_window(self, window, now):
         """Take a validated joint-space window; returns (code, reason) if unreachable, else None."""
-        front, rear = self.mechanism_space(window.positions[0], window.positions[1])
+        positions = np.empty((3, 2, window.times.size))     # θ*, θ̇*, θ̈* in mechanism space
+        for k, joint in enumerate((window.positions, window.velocities, window.accelerations)):
+            positions[k] = self.mechanism_space(joint[0], joint[1])
+        peak = np.abs(positions[0]).max(axis=1)
         reach = self.reach
-        peak = (float(np.abs(front).max()), float(np.abs(rear).max()))
-        for name, value in zip(('dihedral', 'rear mechanism'), peak):
+        for name, value in zip(('dihedral', 'rear mechanism'), peak.tolist()):
             if value > reach:
                 return 'unreachable', (f'{name} reaches {math.degrees(value):.2f}°, beyond the '
                                        f'mechanism reach {math.degrees(reach):.2f}°')
-        velocities = self.mechanism_space(window.velocities[0], window.velocities[1])
-        accelerations = self.mechanism_space(window.accelerations[0], window.accelerations[1])
-        mech = Window(window.start_ns, window.times, np.vstack([front, rear]),
-                      np.vstack(velocities), np.vstack(accelerations))
+        mech = Window(window.start_ns, window.times, *positions)
         # Per window, not per tick: ϕd from max |θ*| (eq 8 inverse) and the beat frequency.
-        mech.phi_desired = tuple(float(p) for p in self.g.phase_for_amplitude(mech.max_abs()))
+        mech.phi_desired = tuple(np.asarray(self.g.phase_for_amplitude(peak)).tolist())
         mech.frequency = (mech.beat_frequency(0), mech.beat_frequency(1))
         mech.phase_tables = (mech.phase_table(0), mech.phase_table(1))
         if self.compiled:
@@ -168,18 +169,19 @@ class Tracker:
 
     def measure(self, m):
         """[(θm, ϕm, αm) front, rear] from a Measurement, per the ``measurement`` setting."""
-        wings = self.mechanism_space(m.dihedral, m.shoulder_incidence)
+        u = m.u
+        if self._encoders:     # the usual case, straight: θ read, ϕ = (u2 − u1)/2 − θ
+            front = float(m.dihedral)
+            rear = float(self.mechanism_space(front, m.shoulder_incidence)[1])
+            return [(front, 0.5 * (u[1] - u[0]) - front, 0.5 * (u[0] + u[1]) + HALF_PI),
+                    (rear, 0.5 * (u[3] - u[2]) - rear, 0.5 * (u[2] + u[3]) + HALF_PI)]
         out = []
         for i in range(2):
             u1, u2 = m.u[2 * i], m.u[2 * i + 1]
             alpha = 0.5 * (u1 + u2) + HALF_PI
-            if self.c.measurement == 'wing_encoders':
-                theta = float(wings[i])
-                phi = 0.5 * (u2 - u1) - theta
-            else:
-                guess = self.laws[i].phi if self.laws else 0.5 * (u2 - u1)
-                phi = phi_from_motor_angles(self.g, alpha, 0.5 * (u2 - u1), guess)
-                theta = self.g.theta_jacobian_scalar(alpha, phi)[0]
+            guess = self.laws[i].phi if self.laws else 0.5 * (u2 - u1)
+            phi = phi_from_motor_angles(self.g, alpha, 0.5 * (u2 - u1), guess)
+            theta = self.g.theta_jacobian_scalar(alpha, phi)[0]
             out.append((theta, phi, alpha))
         return out
 
@@ -215,11 +217,12 @@ class Tracker:
             return self._follow(t_ns, measured, self.rates(measured, measurement.u_dot))
         if not self.armed:
             self._start_from(t, measured, self.rates(measured, measurement.u_dot))
-        self._update_state(t, t_ns)
+        window = self._covering(t_ns)
+        self._update_state(t, window)
         if self.compiled:
             kind = self._compiled_kind()
             if kind is not None:
-                return self._tick_compiled(t, t_ns, measured, kind)
+                return self._tick_compiled(t, window, measured, kind)
             self._synced = False    # the laws step in Python: the kernel's copy is stale
         theta_star, theta_next, theta_dot, frequency, phi_desired, tables = self._reference(t,
                                                                                             t_ns)
@@ -244,7 +247,7 @@ class Tracker:
             return HOLD
         return None
 
-    def _tick_compiled(self, t, t_ns, measured, kind):
+    def _tick_compiled(self, t, window, measured, kind):
         """``_reference``, ``_nominal`` and both ``MechanismLaw.step`` in ``kernel.tick`` (the
         same arithmetic), the laws' state carried in ``_out`` and copied back to them."""
         out, laws = self._out, self.laws
@@ -256,7 +259,6 @@ class Tracker:
         if kind == HOLD:
             packed, ref = self._no_window, self._ref
         else:
-            window = self._covering(t_ns)
             packed, ref = window.packed, (self._ref if kind == BLEND else self._ref_window)
             self.phi_desired = window.phi_desired
         (theta_f, phi_f, _), (theta_r, phi_r, _) = measured
@@ -280,7 +282,7 @@ class Tracker:
     def _follow(self, t_ns, measured, rates):
         """Drives not armed: command the measured motion; ``ready`` once a trajectory is fresh."""
         self.armed, self.blend_from, self.rest_reference = False, None, None
-        self.state = 'ready' if self._fresh(t_ns / NS, t_ns) else STATES[1]
+        self.state = 'ready' if self._fresh(t_ns / NS, self._covering(t_ns)) else STATES[1]
         commands = [law.follow(alpha, phi, *rate)
                     for law, (_, phi, alpha), rate in zip(self.laws, measured, rates)]
         theta = [m[0] for m in measured]
@@ -309,24 +311,28 @@ class Tracker:
             self._synced = False
             self._ref = pack_reference(HOLD, (self.hold, self.phi_desired))
 
-    def _fresh(self, t, t_ns):
-        return self._covering(t_ns) is not None and t - self.last_window_time <= self.c.timeout
+    def _fresh(self, t, window):
+        """A valid window covering this tick (``_covering``), taken within the timeout."""
+        return window is not None and t - self.last_window_time <= self.c.timeout
 
     def _covering(self, t_ns):
-        next_ns = t_ns + round(self.dt * NS)
+        """The newest window covering t_ns and the next tick, else None."""
+        next_ns = t_ns + self.period_ns
         for window in (self.window, self.previous):
-            if window is not None and window.covers(t_ns) and window.covers(next_ns):
+            # (Window.covers of both ticks: the next one is the later)
+            if window is not None and window.start_ns <= t_ns and next_ns <= window.end_ns:
                 return window
         return None
 
-    def _update_state(self, t, t_ns):
-        fresh = self._fresh(t, t_ns)
+    def _update_state(self, t, window):
+        """The state transitions of this tick; ``window``: the one covering it, or None."""
+        fresh = self._fresh(t, window)
         if self.state in (STATES[1], 'resting') and fresh:
             # Blend out of whatever was in force (the measured motion, or the rest motion).
             self.blend_from = self.rest_reference or self.hold
             self.blend_start, self.blend_frequency, self.state = t, self.frequency, 'tracking'
             self.rest_reference, self.blend_time = None, self.c.start_blend
-            self.starts = self._plan_start(t, self._covering(t_ns))
+            self.starts = self._plan_start(t, window)
             if self.compiled and self.blend_from is self.hold:
                 self._ref = pack_reference(BLEND, (self.hold, self.phi_desired),
                                            (t, self.blend_time, self.blend_frequency),

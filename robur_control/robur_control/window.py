@@ -9,6 +9,7 @@ the velocities the generator sent; on the grid it returns the samples exactly.
 """
 import bisect
 import math
+from functools import cached_property
 
 import numpy as np
 
@@ -39,12 +40,22 @@ class Window:
         self.velocities = np.asarray(velocities, dtype=float)
         self.accelerations = (np.zeros_like(self.positions) if accelerations is None
                               else np.asarray(accelerations, dtype=float))
-        self.end_ns = self.start_ns + round(self.times[-1] * NS)
-        # Plain lists for the per-tick scalar path (numpy costs more than it saves on 2 values).
-        self._t = self.times.tolist()
-        self._y = self.positions.T.tolist()
-        self._v = self.velocities.T.tolist()
+        self.end_ns = self.start_ns + round(float(self.times[-1]) * NS)
         self._reversals = {}    # per joint: beat_frequency and phase_table both need them
+
+    # Plain lists for the interpreted per-tick scalar path (numpy costs more than it saves on
+    # 2 values), made when it first samples the window: the compiled tick never does.
+    @cached_property
+    def _t(self):
+        return self.times.tolist()
+
+    @cached_property
+    def _y(self):
+        return self.positions.T.tolist()
+
+    @cached_property
+    def _v(self):
+        return self.velocities.T.tolist()
 
     def covers(self, t_ns):
         return self.start_ns <= t_ns <= self.end_ns
@@ -107,12 +118,17 @@ class Window:
         frequency = self.beat_frequency(dof)
         if times.size < 2 or frequency <= 0.0:
             return None
-        psi = np.where(is_max, 0.5 * math.pi, 1.5 * math.pi)
-        psi = psi[0] + np.concatenate([[0.0], np.cumsum(np.mod(np.diff(psi), 2 * math.pi))])
-        beat = 1.0 / frequency
-        times = np.concatenate([[times[0] - beat], times, [times[-1] + beat]]) + self.start
-        psi = np.concatenate([[psi[0] - 2 * math.pi], psi, [psi[-1] + 2 * math.pi]])
-        return times.tolist(), psi.tolist()
+        # (Plain floats: a few reversals, where numpy's per-call cost is most of the work.)
+        turn = 2 * math.pi
+        marks = [0.5 * math.pi if m else 1.5 * math.pi for m in is_max.tolist()]
+        first, advance, psi = marks[0], 0.0, [marks[0]]
+        for previous, mark in zip(marks, marks[1:]):
+            advance += (mark - previous) % turn
+            psi.append(first + advance)
+        beat, start, times = 1.0 / float(frequency), self.start, times.tolist()
+        times = ([times[0] - beat + start] + [t + start for t in times]
+                 + [times[-1] + beat + start])
+        return times, [psi[0] - turn] + psi + [psi[-1] + turn]
 
 
 def stroke_phase(table, t):
