@@ -126,7 +126,9 @@ def command_values(result):
     front, rear = result.commands
     positions = [front.u1, front.u2, rear.u1, rear.u2]
     velocities = [front.u1_dot, front.u2_dot, rear.u1_dot, rear.u2_dot]
-    if not (all(map(math.isfinite, positions)) and all(map(math.isfinite, velocities))):
+    total = sum(positions) + sum(velocities)    # finite when every value is (see above)
+    if total - total != 0.0 and not (all(map(math.isfinite, positions))
+                                     and all(map(math.isfinite, velocities))):
         return None
     return positions, velocities
 

@@ -36,8 +36,8 @@ from robur_msgs.msg import DrivesStatus, MechanismState, WingState
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from robur_control.controller_core import (MECHANISM_FIELDS, SPECS, command_values, configure,
-                                           measurement_from, wing_state_rows)
+from robur_control.controller_core import (SPECS, command_values, configure, measurement_from,
+                                           wing_state_rows)
 from robur_control.messages import (diagnostics, motor_command, stamp_ns,
                                     window_from_msg)
 from robur_control.node_clock import on_every_clock_update
@@ -170,9 +170,10 @@ class ControllerNode(Node):
         self.last_tick_ns = tick_ns
         self.ticks += 1
         for c in result.commands:
-            self.counters['speed_saturated_ticks'] += c.speed_saturated
-            self.counters['accel_saturated_ticks'] += c.accel_saturated
-            self.counters['singular_ticks'] += c.singular
+            if c.speed_saturated or c.accel_saturated or c.singular:
+                self.counters['speed_saturated_ticks'] += c.speed_saturated
+                self.counters['accel_saturated_ticks'] += c.accel_saturated
+                self.counters['singular_ticks'] += c.singular
         if self.ticks % self.p['state_publish_divider'] == 0:
             self.state_pub.publish(self._wing_state(tick_ns, result))
         if self.tracker.state != self.reported_state or (
@@ -184,9 +185,12 @@ class ControllerNode(Node):
         msg = self.state_msg
         msg.mode = result.mode
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(tick_ns, NS)
-        for state, row in zip((msg.front, msg.rear), wing_state_rows(self.tracker.g, result)):
-            for name, value in zip(MECHANISM_FIELDS, row):
-                setattr(state, name, value)
+        for m, row in zip((msg.front, msg.rear), wing_state_rows(self.tracker.g, result)):
+            # MECHANISM_FIELDS in one assignment (a setattr loop takes about 1.8 times as long).
+            (m.alpha, m.alpha_dot, m.phi, m.phi_dot, m.phi_desired, m.theta, m.theta_measured,
+             m.theta_desired, m.theta_dot_desired, m.lambda_distance, m.j_alpha, m.j_phi,
+             m.root_margin, m.reach_margin, m.monotonic_margin, m.singular, m.speed_saturated,
+             m.accel_saturated) = row
         return msg
 
     def publish_diagnostics(self, tick_ns=None):

@@ -433,3 +433,40 @@ def test_malformed_joint_states_are_rejected_and_counted(ros_context, names, pos
         assert controller.measurement is None
     finally:
         controller.destroy_node()
+
+
+def test_the_wing_state_message_carries_the_rows_field_by_field(ros_context):
+    from robur_control.controller_core import MECHANISM_FIELDS, wing_state_rows
+    from robur_control.law import Command
+    from robur_control.tracker import Tick
+    controller = ControllerNode(context=ros_context, parameter_overrides=params())
+    try:
+        commands = [Command(*(0.01 * (k + 20 * i) for k in range(11)), bool(i), not i, bool(i))
+                    for i in range(2)]
+        result = Tick(commands, [0.3, 0.4], [0.5, 0.6], [0.7, 0.8], [0.9, 1.0], 'redundant')
+        msg = controller._wing_state(123 * NS // 1000, result)
+        rows = wing_state_rows(controller.tracker.g, result)
+        for state, row in zip((msg.front, msg.rear), rows):
+            assert [getattr(state, name) for name in MECHANISM_FIELDS] == list(row)
+        assert len(set(rows[0])) >= 15        # distinct values: a swapped field would show
+    finally:
+        controller.destroy_node()
+
+
+def test_large_finite_values_are_no_rejection_and_one_infinite_one_is():
+    from robur_control.controller_core import _JOINT_ORDER, command_values, measurement_from
+    from robur_control.law import Command
+    from robur_control.tracker import Tick
+    huge = [1e308] * 6                   # their sum overflows: each value is checked then
+    assert measurement_from(_JOINT_ORDER, huge, huge, 'wing_encoders')[0] is not None
+    for field, read in (('position', 6), ('velocity', 4)):   # (the wings' speeds unread)
+        for i in range(read):
+            values = {'position': [0.1] * 6, 'velocity': [0.2] * 6}
+            values[field][i] = -math.inf
+            m, reason = measurement_from(_JOINT_ORDER, values['position'], values['velocity'],
+                                         'wing_encoders')
+            assert m is None and 'NaN or infinite' in reason
+    finite = Command(*([1e308] * 11), False, False, False)
+    assert command_values(Tick([finite, finite], *([[0.0, 0.0]] * 4), 'redundant')) is not None
+    broken = finite._replace(u2_dot=math.inf)
+    assert command_values(Tick([finite, broken], *([[0.0, 0.0]] * 4), 'redundant')) is None
