@@ -91,6 +91,22 @@ def test_quasi_sinusoid_is_the_mechanism_at_constant_crank_rate():
     assert abs(rising_zero) > 1e-3 or abs(y[0][0]) > 1e-3  # not a pure sine through 0 at p = 0
 
 
+def test_quasi_sinusoid_point_by_point_is_the_geometrys_vector_pass():
+    """The shape's (y, y', y'') (compiled where numba is) against ``Geometry.theta_jacobian`` and
+    ``Geometry.hessian`` on whole arrays, as the shape computed them before."""
+    g = DEFAULT_GEOMETRY
+    shape = QuasiSinusoidShape(g, (0.35, 0.1), (0.01, -0.02), (0.0, 1.5), (1.0, 2.0))
+    p = np.linspace(-1.0, 3.0, 997)
+    alpha = 2 * math.pi * p[None, :] - shape.lag + math.pi
+    phi = np.broadcast_to(shape.phi, alpha.shape)
+    theta, j_alpha, _ = g.theta_jacobian(alpha, phi)
+    theta_aa = g.hessian(alpha, phi)[0]
+    expected = (shape.offset + shape.ratio * theta, 2 * math.pi * shape.ratio * j_alpha,
+                (2 * math.pi) ** 2 * shape.ratio * theta_aa)
+    for got, want in zip(shape(p), expected):
+        assert np.abs(got - want).max() <= 1e-12 * max(1.0, np.abs(want).max())
+
+
 def test_spline_passes_through_its_waypoints():
     shape = SplineShape([0.0, 0.3, 0.5, 0.8], [[0.0, 0.4, 0.0, -0.4], [1.0, 2.0, 3.0, 4.0]])
     y = shape(np.array([0.0, 0.3, 0.5, 0.8, 1.3]))[0]
