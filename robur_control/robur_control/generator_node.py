@@ -50,8 +50,7 @@ class TrajectoryGeneratorNode(Node):
         self.refresh = NodeClockPeriodic(self, 1.0 / self.p['refresh_rate'], self.publish_window,
                                          self.get_parameter('use_sim_time').value)
         if self.get_parameter('use_sim_time').value:
-            self.diagnostics_periodic = NodeClockPeriodic(self, 1.0, self.publish_diagnostics,
-                                                          True)
+            self.refresh.add(1.0, self.publish_diagnostics)     # (one clock hook for both)
         else:
             wall = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(1.0, self._keepalive, clock=wall)

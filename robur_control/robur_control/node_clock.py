@@ -26,22 +26,33 @@ def on_every_clock_update(node, callback, backward=False):
 class NodeClockPeriodic:
     """``callback()`` every ``period`` s of the node clock: a timer, or under sim time a jump
     callback that fires once per update that reaches the next due time (missed periods are
-    skipped, as a timer does)."""
+    skipped, as a timer does). ``add`` puts more periodic work on the same jump callback: each
+    one the clock calls costs about as much as a /clock update's own work."""
 
     def __init__(self, node, period, callback, sim_time):
-        self.node, self.callback = node, callback
-        self.period_ns = round(period * 1e9)
-        self.due_ns = node.get_clock().now().nanoseconds + self.period_ns
-        if sim_time:
-            self.handle = on_every_clock_update(node, self._on_update, backward=True)
-        else:
-            self.handle = node.create_timer(period, callback)
+        self.node, self.sim_time = node, sim_time
+        self.entries = []           # [period ns, due ns, callback] under sim time
+        self.timers = []
+        self.handle = (on_every_clock_update(node, self._on_update, backward=True) if sim_time
+                       else None)
+        self.add(period, callback)
+
+    def add(self, period, callback):
+        """Also ``callback()`` every ``period`` s, from now."""
+        if not self.sim_time:
+            self.timers.append(self.node.create_timer(period, callback))
+            return
+        period_ns = round(period * 1e9)
+        self.entries.append([period_ns, self.node.get_clock().now().nanoseconds + period_ns,
+                             callback])
 
     def _on_update(self):
         now = self.node.get_clock().now().nanoseconds
-        if now + self.period_ns < self.due_ns:      # the clock went back (a restarted sim)
-            self.due_ns = now + self.period_ns
-        if now < self.due_ns:
-            return
-        self.due_ns += self.period_ns * ((now - self.due_ns) // self.period_ns + 1)
-        self.callback()
+        for entry in self.entries:
+            period_ns, due_ns, callback = entry
+            if now + period_ns < due_ns:      # the clock went back (a restarted sim)
+                entry[1] = due_ns = now + period_ns
+            if now < due_ns:
+                continue
+            entry[1] = due_ns + period_ns * ((now - due_ns) // period_ns + 1)
+            callback()

@@ -39,3 +39,25 @@ def test_under_sim_time_it_fires_once_per_period_skips_missed_ones_and_follows_a
     step_to(60 * MS)
     assert calls[11:] == [750 * MS, 60 * MS]
     assert periodic.handle is not None
+
+
+def test_added_periodic_work_shares_the_clock_hook_each_on_its_own_period(events_executor,
+                                                                          node_factory):
+    node = node_factory('periodic2', parameter_overrides=[Parameter('use_sim_time', value=True)])
+    source = node_factory('clock_source2')
+    clock = source.create_publisher(Clock, '/clock', 10)
+    for n in (node, source):
+        events_executor.add_node(n)
+    calls = []
+    periodic = NodeClockPeriodic(node, 0.05, lambda: calls.append(('a', node.get_clock().now()
+                                                                   .nanoseconds)), sim_time=True)
+    periodic.add(0.2, lambda: calls.append(('b', node.get_clock().now().nanoseconds)))
+    assert spin_until(events_executor, lambda: clock.get_subscription_count() > 0, 5.0)
+    for k in range(1, 401):
+        clock.publish(Clock(clock=Time(nanoseconds=k * MS).to_msg()))
+        assert spin_until(events_executor,
+                          lambda: node.get_clock().now().nanoseconds == k * MS, 2.0)
+    expected = sorted([('a', k * 50 * MS) for k in range(1, 9)]
+                      + [('b', k * 200 * MS) for k in range(1, 3)], key=lambda c: c[1])
+    assert calls == expected          # at a shared due time, in the order they were added
+    assert len(periodic.entries) == 1 + 1 and periodic.handle is not None
