@@ -60,8 +60,8 @@ from robur_hw_sim.config import (GROUPS, TOP, StartupError,  # noqa: F401 (Start
 from robur_hw_sim.faults import Fault, Injection, Supervisor
 from robur_hw_sim.launch import Launch
 from robur_hw_sim.plant import Plant
-from robur_hw_sim.readout import (DRIVE_FIELDS, JOINTS, MOTORS, drive_status, encoder_positions,
-                                  joint_state, parse_setpoints)
+from robur_hw_sim.readout import (DRIVE_FIELDS, JOINTS, MOTORS, drive_status, joint_sample,
+                                  parse_setpoints)
 
 NS = 1_000_000_000
 _MOTOR_NAMES = list(MOTORS)     # (a list: parse_setpoints' index-order fast path compares one)
@@ -322,8 +322,8 @@ class HwSimNode(Node):
     def _publish_state(self):
         stamp = self._set_stamp()
         msg = self.joints_msg
-        self.last_positions = encoder_positions(self.plant, self.last_positions)
-        msg.position, msg.velocity, msg.effort = joint_state(self.plant, self.last_positions)
+        self.last_positions, msg.position, msg.velocity, msg.effort = joint_sample(
+            self.plant, self.last_positions)
         self.pub_joints.publish(msg)
         if self.pub_clock is not None:
             self.pub_clock.publish(self.clock_msg)

@@ -134,6 +134,7 @@ class Plant:
         self.u_dot = [0.0] * 4
         self._motor_state()
         self.drives = [Drive(d, self.h, self.u[k], self.rng) for k in range(4)]
+        self.resolutions = tuple(drive.res for drive in self.drives)   # encoder counts, rad
         self.stuck = [None] * 4
         self.any_stuck = False
         # The inlined per-mechanism path needs W_fr = 0; False forces the reference path
@@ -586,8 +587,10 @@ class Plant:
     def torques_speeds(self):
         """(output torques τ_em − loss, output speeds u̇) of the four drives."""
         if self.live:
-            return ([r[kernel.TAU_EM] - r[kernel.LOSS] for r in self._rows],
-                    self._sv[kernel.U_DOT:kernel.U_DOT + 4].tolist())
+            r0, r1, r2, r3 = self._rows
+            tau, loss = kernel.TAU_EM, kernel.LOSS
+            return ([r0[tau] - r0[loss], r1[tau] - r1[loss], r2[tau] - r2[loss],
+                     r3[tau] - r3[loss]], self._sv[kernel.U_DOT:kernel.U_DOT + 4].tolist())
         return [d.tau_em - d.loss for d in self.drives], self.u_dot
 
     def update_thermal(self, dt):

@@ -1,7 +1,8 @@
 """What hw_sim reads from a command and publishes of the plant, without ROS.
 
-``parse_setpoints`` reads a /motor_commands sample; ``encoder_positions``,
-``joint_state`` and ``drive_status`` are the values of /joint_states and /drives/status.
+``parse_setpoints`` reads a /motor_commands sample; ``joint_sample`` (``encoder_positions``
+then ``joint_state``, in one pass on a live plant) and ``drive_status`` are the values of
+/joint_states and /drives/status.
 The node and the flight engine without DDS (``robur_study.engine``) both call them, so a
 flight without messages publishes what the node does. A plant whose state is in its kernel's
 arrays (``Plant.live``) is read from them, in the same arithmetic.
@@ -42,6 +43,23 @@ def parse_setpoints(plant, names, position, velocity, effort):
             return None
         setpoints[MOTORS.index(name)] = (position[j], w[j], tau[j])
     return setpoints
+
+
+def joint_sample(plant, last):
+    """(encoders, position, velocity, effort): ``encoder_positions(plant, last)`` and the
+    ``joint_state`` lists over them; a live plant is read in one pass, same arithmetic
+    (``quantise`` inlined), since both the node and the engine take it every tick."""
+    if not plant.live:
+        encoders = encoder_positions(plant, last)
+        return (encoders, *joint_state(plant, encoders))
+    s, rows = plant.state_views()
+    kf, kr = plant.k_gear
+    floor = math.floor
+    encoders = [floor(u / r + 0.5) * r for u, r in zip(s[K.U:K.U + 4], plant.resolutions)]
+    theta_f, rate_f = s[K.KIN], s[K.THETA_DOT]
+    return (encoders, encoders + [theta_f, kf * theta_f + kr * s[K.KIN + 6]],
+            [r[K.W_EST] for r in rows] + [rate_f, kf * rate_f + kr * s[K.THETA_DOT + 1]],
+            [r[K.TAU_EM] - r[K.LOSS] for r in rows] + [s[K.AERO_OUT], s[K.AERO_OUT + 1]])
 
 
 def encoder_positions(plant, last):

@@ -3,7 +3,7 @@
 The same cores the nodes wrap, called in the order the lockstep graph calls them, with the
 values its messages carry. Per control tick k (t_k = k·control_period):
 
-1. hw_sim publishes /joint_states for t_k (``readout.encoder_positions``/``joint_state``)
+1. hw_sim publishes /joint_states for t_k (``readout.joint_sample``)
    and, every ``status_rate`` tick, /drives/status (``readout.drive_status``);
 2. the controller reads that joint state (``controller_core.measurement_from``), ticks
    (``Tracker.tick``) and sends /motor_commands and /wing/state for t_k; a /drives/status
@@ -15,8 +15,9 @@ values its messages carry. Per control tick k (t_k = k·control_period):
    so, to replay a recorded graph);
 4. hw_sim takes the arming and fault injections due, then the command of t_k (with the
    launch: still air until the first arming, then the flight speed's ramp, ``launch``)
-   (``readout.parse_setpoints``, ``Supervisor.out_of_range``/``command``) and integrates
-   t_k → t_k+1 (``Supervisor.check``, ``Plant.advance``).
+   (the setpoints ``readout.parse_setpoints`` reads of the controller's message: its values,
+   already finite and in motor order, with no effort; ``Supervisor.out_of_range``/``command``)
+   and integrates t_k → t_k+1 (``Supervisor.check``, ``Plant.advance``).
 
 Never imports rclpy. ``fly(scenario)`` returns a ``FlightResult`` with the published
 samples as numpy arrays; ``fly(scenario, stream_to=...)`` writes them chunk by chunk to a
@@ -41,15 +42,15 @@ from robur_hw_sim.config import build_models
 from robur_hw_sim.faults import Supervisor
 from robur_hw_sim.launch import Launch
 from robur_hw_sim.plant import Plant
-from robur_hw_sim.readout import (DRIVE_FIELDS, JOINTS, MOTORS, drive_status, encoder_positions,
-                                  joint_state, parse_setpoints)
+from robur_hw_sim.readout import DRIVE_FIELDS, JOINTS, MOTORS, drive_status, joint_sample
 from robur_study.figures import SETTLE, FigureAccumulator
 from robur_study.scenario import (NODES, Arm, Inject, Regime, Scenario,  # noqa: F401 (API)
                                   ScenarioError)
 
-# The names as a message carries them (lists): the cores' index-order fast paths compare
-# against lists, so a tuple would take their by-name look-ups every tick.
-_JOINT_NAMES, _MOTOR_NAMES = list(JOINTS), list(MOTORS)
+# The names as a message carries them (a list): the controller core's index-order fast path
+# compares against a list, so a tuple would take its by-name look-ups every tick.
+_JOINT_NAMES = list(JOINTS)
+_NO_EFFORT = (0.0,) * len(MOTORS)     # the controller sends no feed-forward torque
 
 __all__ = ['Scenario', 'ScenarioError', 'Arm', 'Regime', 'Inject', 'fly', 'FlightResult',
            'Chunk', 'NODES']
@@ -262,8 +263,7 @@ def fly(scenario: Scenario, stream_to=None, chunk_ticks: int = 1000,
         for k in range(n_ticks + 1):
             t_ns = k * period_ns
             # 1. hw_sim: the joint state of t_k (and the drive status)
-            last_encoders = encoder_positions(plant, last_encoders)
-            position, velocity, effort = joint_state(plant, last_encoders)
+            last_encoders, position, velocity, effort = joint_sample(plant, last_encoders)
             recorder.js_ticks.append(k)
             recorder.js += position
             recorder.js += velocity
@@ -333,7 +333,7 @@ def fly(scenario: Scenario, stream_to=None, chunk_ticks: int = 1000,
             if values is None:
                 counters['lockstep_timeouts'] += 1    # hw_sim would wait, then advance
             else:
-                setpoints = parse_setpoints(plant, _MOTOR_NAMES, values[0], values[1], ())
+                setpoints = list(zip(values[0], values[1], _NO_EFFORT))
                 if supervisor.out_of_range(setpoints, plant.t) is None:
                     supervisor.command(setpoints, plant.t)
                 else:

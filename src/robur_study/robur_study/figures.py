@@ -77,8 +77,10 @@ class FigureAccumulator:
             return
         torque, u_dot = plant.torques_speeds()
         mech = self.mech
-        for i in range(4):
-            mech[i] += torque[i] * u_dot[i]
+        mech[0] += torque[0] * u_dot[0]
+        mech[1] += torque[1] * u_dot[1]
+        mech[2] += torque[2] * u_dot[2]
+        mech[3] += torque[3] * u_dot[3]
 
     # -- per chunk (numpy) -------------------------------------------------------------
 
