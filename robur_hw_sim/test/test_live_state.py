@@ -15,7 +15,7 @@ from robur_hw_sim.aero import WingAero
 from robur_hw_sim.drive import ACTIVE, HOLD
 from robur_hw_sim.faults import Injection, Supervisor
 from robur_hw_sim.plant import Plant, PlantParams
-from robur_hw_sim.readout import drive_status, encoder_positions, joint_state
+from robur_hw_sim.readout import drive_status, encoder_positions, joint_sample, joint_state
 from robur_hw_sim.scenario import CrankCommand, run
 
 pytestmark = pytest.mark.skipif(kernel.advance_steps is None, reason='numba is not installed')
@@ -33,8 +33,11 @@ def make(compiled):
 def readings(plant, supervisor):
     """What a tick publishes and supervises, then the whole state (this order: the state's
     attributes hand a live plant back to the plain ones)."""
+    sample = joint_sample(plant, [0.0] * 4)
     encoders = encoder_positions(plant, [0.0] * 4)
-    out = [encoders, joint_state(plant, encoders), drive_status(plant, supervisor),
+    if plant.live:      # one pass = the two readers (not live: it calls them, and noise draws)
+        assert sample == (encoders, *joint_state(plant, encoders))
+    out = [sample, joint_state(plant, encoders), drive_status(plant, supervisor),
            plant.supervision_state(), plant.torques_speeds()]
     out += [plant.peek(name) for name in ('theta', 'q', 'p', 'v', 'u', 'u_dot', 'theta_dot',
                                           'q_theta', 'aero_out', 'temperature')]
