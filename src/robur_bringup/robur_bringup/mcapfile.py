@@ -18,7 +18,7 @@ import struct
 
 import mcap.writer
 from mcap.data_stream import RecordBuilder
-from mcap.records import MessageIndex
+from mcap.opcode import Opcode
 
 MAGIC = b'\x89MCAP0\r\n'
 _OP_FOOTER = 0x02
@@ -80,33 +80,47 @@ _OP_MESSAGE = 0x05
 _NO_TIME = 2**64
 
 
+class _PackedIndex:
+    """A chunk's MessageIndex record for one channel, written with one ``struct`` call
+    (``mcap.records.MessageIndex.write`` makes two calls per message)."""
+
+    def __init__(self, channel_id, flat):
+        self.channel_id = channel_id
+        self.flat = flat                # [log_time, offset, log_time, offset, ...]
+
+    def write(self, stream: RecordBuilder):
+        stream.start_record(Opcode.MESSAGE_INDEX)
+        stream.write(struct.pack(f'<HI{len(self.flat)}Q', self.channel_id, len(self.flat) * 8,
+                                 *self.flat))
+        stream.finish_record()
+
+
 class PackedChunk:
     """The open chunk of an `mcap.Writer` (its ``ChunkBuilder`` interface), messages added packed.
 
     ``install`` puts it in the writer (mcap 1.6 keeps the builder, the file statistics and the
     chunk's end in name-mangled attributes; tests read every bag back with two readers, summary
-    included).
-    Message counts and times reach the writer's statistics when the writer ends the chunk.
+    included). The per-message work is only the record and its index entry: message counts
+    and time ranges are taken from the index when the writer ends the chunk.
     """
 
     def __init__(self, statistics):
         self._statistics = statistics
         self.buffer = bytearray()
         self._index = {}                # channel id -> flat [log_time, offset, ...]
-        self.num_messages = 0
-        self.message_start_time = _NO_TIME
-        self.message_end_time = 0
+        self.limit = 1 << 20            # chunk bytes before `add_batch` ends the chunk
 
     @classmethod
-    def install(cls, writer: mcap.writer.Writer) -> 'PackedChunk':
+    def install(cls, writer: mcap.writer.Writer, chunk_size: int) -> 'PackedChunk':
         chunk = cls(writer._Writer__statistics)
+        chunk.limit = chunk_size
         writer._Writer__chunk_builder = chunk
         # The writer compresses, writes and indexes the chunk (what it does past chunk_size).
         chunk.finish = writer._Writer__finalize_chunk
         return chunk
 
     def add(self, channel_id, sequence, log_time, publish_time, data):
-        """Append one message record (the recorder's hot path)."""
+        """Append one message record."""
         buffer = self.buffer
         index = self._index.get(channel_id)
         if index is None:
@@ -115,17 +129,38 @@ class PackedChunk:
         buffer += _MESSAGE.pack(_OP_MESSAGE, 22 + len(data), channel_id, sequence, log_time,
                                 publish_time)
         buffer += data
-        self.num_messages += 1
-        if log_time < self.message_start_time:
-            self.message_start_time = log_time
-        if log_time > self.message_end_time:
-            self.message_end_time = log_time
+
+    def add_batch(self, channel_id, flat):
+        """Append ``flat`` = [log_time, data, log_time, data, ...] (publish time = log time,
+        sequence 0), ending the chunk whenever it holds ``limit`` bytes (the recorder's path)."""
+        buffer, pack, limit = self.buffer, _MESSAGE.pack, self.limit
+        index = self._index.setdefault(channel_id, [])
+        items = iter(flat)
+        for log_time, data in zip(items, items):
+            index += (log_time, len(buffer))
+            buffer += pack(_OP_MESSAGE, 22 + len(data), channel_id, 0, log_time, log_time)
+            buffer += data
+            if len(buffer) > limit:
+                self.finish()           # calls end() and reset(): a new index list
+                index = self._index.setdefault(channel_id, [])
 
     # -- what mcap.Writer calls ---------------------------------------------------------
 
     @property
     def count(self):
         return len(self.buffer)
+
+    @property
+    def num_messages(self):
+        return sum(len(flat) for flat in self._index.values()) // 2
+
+    @property
+    def message_start_time(self):
+        return min((min(flat[::2]) for flat in self._index.values() if flat), default=_NO_TIME)
+
+    @property
+    def message_end_time(self):
+        return max((max(flat[::2]) for flat in self._index.values() if flat), default=0)
 
     def _add_record(self, record):
         builder = RecordBuilder()
@@ -139,18 +174,18 @@ class PackedChunk:
 
     @property
     def message_indices(self):
-        return {cid: MessageIndex(channel_id=cid, records=list(zip(flat[::2], flat[1::2])))
-                for cid, flat in self._index.items()}
+        return {cid: _PackedIndex(cid, flat) for cid, flat in self._index.items() if flat}
 
     def end(self) -> bytes:
         """The chunk's records; its messages counted into the writer's statistics."""
         stats = self._statistics
-        if self.num_messages:
-            stats.message_start_time = (self.message_start_time if stats.message_count == 0
-                                        else min(stats.message_start_time,
-                                                 self.message_start_time))
+        count = self.num_messages
+        if count:
+            start = self.message_start_time
+            stats.message_start_time = (start if stats.message_count == 0
+                                        else min(stats.message_start_time, start))
             stats.message_end_time = max(stats.message_end_time, self.message_end_time)
-            stats.message_count += self.num_messages
+            stats.message_count += count
             for cid, flat in self._index.items():
                 stats.channel_message_counts[cid] += len(flat) // 2
         data = bytes(self.buffer)
@@ -160,9 +195,6 @@ class PackedChunk:
     def reset(self):
         self.buffer.clear()
         self._index.clear()
-        self.num_messages = 0
-        self.message_start_time = _NO_TIME
-        self.message_end_time = 0
 
 
 class _BackportsZstd:

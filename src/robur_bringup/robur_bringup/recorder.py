@@ -77,6 +77,22 @@ def offered_qos_yaml(profiles) -> str:
     return yaml.safe_dump(items, sort_keys=False, default_flow_style=False).rstrip('\n')
 
 
+# Received messages a queue holds before they are packed: at most this many, and at most about
+# chunk_size / _QUEUE_SHARE bytes (a large message is packed on arrival).
+_QUEUE_MESSAGES = 256
+_QUEUE_SHARE = 8
+
+
+@dataclasses.dataclass
+class Queue:
+    """A topic's received messages not yet packed, as the recorder's callback appends them:
+    ``items`` = [log_time, data, log_time, data, ...]; ``BagWriter.pack`` is due once
+    ``len(items) >= batch``."""
+
+    items: list = dataclasses.field(default_factory=list)
+    batch: int = 2
+
+
 @dataclasses.dataclass
 class _Topic:
     name: str
@@ -86,6 +102,7 @@ class _Topic:
     type_hash: str
     channel_id: int
     count: int = 0
+    queue: Queue = dataclasses.field(default_factory=Queue)
 
 
 def bag_paths(bag: str):
@@ -117,7 +134,7 @@ class BagWriter:
         self._writer = mcap.writer.Writer(self._stream, chunk_size=chunk_size,
                                           compression=COMPRESSIONS[compression])
         self._guard(self._writer.start, profile='ros2', library='robur_bringup recorder')
-        self._chunk = PackedChunk.install(self._writer)
+        self._chunk = PackedChunk.install(self._writer, chunk_size)
         self._chunk_size = chunk_size
         self._last_flush = clock()
         self._closed = False
@@ -135,15 +152,48 @@ class BagWriter:
 
     @property
     def message_count(self) -> int:
-        return self._count
+        """Messages written, queued ones included while the bag is open."""
+        if self._closed:
+            return self._count
+        return self._count + sum(len(t.queue.items) for t in self._topics.values()) // 2
 
     @property
     def mcap_path(self) -> str:
         return os.path.join(self.folder, self.file_name)
 
     def topic_counts(self):
-        """{topic: messages written}."""
-        return {t.name: t.count for t in self._topics.values()}
+        """{topic: messages written}, queued ones included while the bag is open."""
+        queued = 0 if self._closed else 1
+        return {t.name: t.count + queued * (len(t.queue.items) // 2)
+                for t in self._topics.values()}
+
+    def queue(self, topic: str) -> Queue:
+        """The topic's `Queue` (registered with `add_topic`): what a receiver appends to, one
+        list append for the time and one for the data, instead of a `write` call per message."""
+        return self._topics[topic].queue
+
+    def pack(self) -> None:
+        """Pack every queued message into the open chunk (in arrival order per topic)."""
+        if self._closed:
+            return
+        for t in self._topics.values():
+            if t.queue.items:
+                self._pack(t)
+
+    def _pack(self, t: _Topic) -> None:
+        items = t.queue.items
+        times, datas = items[::2], items[1::2]
+        n = len(times)
+        self._guard(self._chunk.add_batch, t.channel_id, items)
+        items.clear()
+        t.count += n
+        self._count += n
+        size = sum(map(len, datas))
+        self.data_bytes += size
+        self._start = min(self._start, min(times))
+        self._end = max(self._end, max(times))
+        t.queue.batch = 2 * max(1, min(_QUEUE_MESSAGES,
+                                       self._chunk_size * n // (_QUEUE_SHARE * max(size, 1))))
 
     def has_topic(self, name: str) -> bool:
         return name in self._topics
@@ -176,6 +226,8 @@ class BagWriter:
         as rosbag2 Jazzy writes it.
         """
         t = self._topics[topic]
+        if t.queue.items:
+            self._pack(t)
         t.count += 1
         self._count += 1
         self.data_bytes += len(data)
@@ -196,8 +248,10 @@ class BagWriter:
             self.flush()
 
     def flush(self) -> None:
-        """Close the open chunk, make the file a complete MCAP, rewrite metadata.yaml."""
+        """Pack the queues, close the open chunk, make the file a complete MCAP, rewrite
+        metadata.yaml."""
         self._last_flush = self._clock()
+        self.pack()
         self._guard(self._writer.flush)
         self._write_metadata()
 
@@ -205,6 +259,7 @@ class BagWriter:
         """Write the rosbag2 metadata record, the summary and the footer; final metadata.yaml."""
         if self._closed:
             return
+        self.pack()
         self._closed = True
         try:
             text = yaml.safe_dump(self.metadata()['rosbag2_bagfile_information'],
@@ -228,6 +283,7 @@ class BagWriter:
 
         The keys in the order rosbag2's ``convert<BagMetadata>::encode`` writes them.
         """
+        self.pack()
         start = self._start if self._count else 0
         duration = (self._end - self._start) if self._count else 0
         files = [{'path': self.file_name,

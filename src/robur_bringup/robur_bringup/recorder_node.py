@@ -9,9 +9,10 @@ when the rmw gives no send time.
 """
 import datetime
 import sys
+import time
 
 import rclpy
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock, ClockType, JumpThreshold
 from rclpy.exceptions import ParameterException
 from rclpy.event_handler import (
     QoSSubscriptionEventType, SubscriptionEventCallbacks, UnsupportedEventTypeError)
@@ -101,6 +102,12 @@ class RecorderNode(Node):
             raise
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._clock = self.get_clock()
+        self._stamp = [time.time_ns]
+        self._on_clock_change()
+        # use_sim_time set or unset later switches the source (the handle lives with the node).
+        self._clock_jumps = self._clock.create_jump_callback(
+            JumpThreshold(min_forward=None, min_backward=None, on_clock_change=True),
+            post_callback=self._on_clock_change)
         self.create_timer(p['discovery_period'], self.discover, clock=wall)
         self.create_timer(max(p['flush_interval'] / 2, 0.01), self._flush, clock=wall)
         self.get_logger().info(f'recording to {self.bag.folder}')
@@ -194,20 +201,35 @@ class RecorderNode(Node):
         self.get_logger().info(f'recording {name} [{type_name}]')
 
     def _writer_callback(self, name):
-        write = self.bag.write
-        # Clock.now() builds a Time object (2 us); the handle's get_now() is the same rcl
-        # clock (sim time included) in 0.5 us. The node keeps its clock alive while subscribed.
-        now = self._clock.handle.get_now
+        # The hot path: two list appends per message; the bag packs a full queue. Packing
+        # stops with the recording: a callback the executor had queued before close() may
+        # still run, but its message is neither written to the finished file nor counted.
+        queue = self.bag.queue(name)
+        append, items, stamp = queue.items.append, queue.items, self._stamp
 
         def on_message(data):
-            # A callback the executor had queued before close() may still run: not recorded,
-            # and not a write error on the finished file.
-            if self.failed is None and not self._closed:
-                try:
-                    write(name, data, now().nanoseconds)
-                except RecorderError as exc:
-                    self._fail(exc)
+            append(stamp[0]())
+            append(data)
+            if len(items) >= queue.batch:
+                self._pack()
         return on_message
+
+    def _pack(self):
+        if self.recording:
+            try:
+                self.bag.pack()
+            except RecorderError as exc:
+                self._fail(exc)
+
+    def _on_clock_change(self, _jump=None):
+        """Receive times from the node's clock: sim time through rcl while it is active,
+        otherwise the system time that rcl's ROS clock then reads, from `time.time_ns` (0.1 µs
+        against 0.5 µs for the clock handle's ``get_now``)."""
+        if self._clock.ros_time_is_active:
+            now = self._clock.handle.get_now
+            self._stamp[0] = lambda: now().nanoseconds
+        else:
+            self._stamp[0] = time.time_ns
 
     def poll_lost(self) -> None:
         """Add the middleware's new message-lost counts (polled; see `_lost_event`)."""
@@ -220,6 +242,7 @@ class RecorderNode(Node):
 
     def _flush(self):
         self.poll_lost()
+        self._pack()
         if self.recording:
             try:
                 self.bag.flush_if_due()
@@ -246,6 +269,9 @@ class RecorderNode(Node):
 
     def destroy_node(self):
         self._destroy_subscriptions()
+        if getattr(self, '_clock_jumps', None) is not None:
+            self._clock_jumps.unregister()
+            self._clock_jumps = None
         super().destroy_node()
 
     def close(self) -> dict:
