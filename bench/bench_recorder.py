@@ -177,7 +177,7 @@ def _bare_mcap(n, bag_dir):
 
 _NAMES = {'bare': 'bare raw subscriber', 'recorder': 'recorder'}
 TRIES = 3   # runs at one rate before it counts as losing
-CPU_ROUNDS = 3
+CPU_ROUNDS = 5
 
 
 def _lossless(r) -> bool:
@@ -275,9 +275,11 @@ def main(argv=None) -> int:
         if args.rss_minutes:
             _rss_test(args.rss_minutes, bag_dir)
             return 0
-        # CPU per message: the least of CPU_ROUNDS interleaved runs of each (load only adds).
-        rounds = [{kind: _run_ros(kind, args.cpu_rate, args.seconds, bag_dir) for kind in kinds}
-                  for _ in range(CPU_ROUNDS)]
+        # CPU per message: the least of CPU_ROUNDS interleaved runs of each (load only adds),
+        # which kind goes first alternating from round to round.
+        rounds = [{kind: _run_ros(kind, args.cpu_rate, args.seconds, bag_dir)
+                   for kind in (kinds if i % 2 == 0 else kinds[::-1])}
+                  for i in range(CPU_ROUNDS)]
         cpu_runs = {kind: min((r[kind] for r in rounds), key=lambda r: r['cpu_us'])
                     for kind in kinds}
         runs = _bisect(kinds, args.low, args.high, args.resolution, args.seconds, bag_dir)

@@ -342,3 +342,106 @@ def test_packed_chunks_index_and_summarise_every_message(tmp_path):
     assert read == written
     assert by_time == sorted(written, key=lambda m: m[1])
     assert bag.topic_counts() == counts
+
+
+def test_queued_messages_are_counted_packed_in_order_and_dropped_after_close(tmp_path):
+    """The recorder's path (`BagWriter.queue` + `pack`) beside `write` on the same topic: every
+    message in the chunks in arrival order with its time, counted while queued, and messages
+    queued after close neither counted nor written; after a message larger than an eighth of a
+    chunk the next one is due for packing on arrival."""
+    from mcap.reader import make_reader
+    ensure_zstd()
+    bag = BagWriter(str(tmp_path / 'queued'), chunk_size=4096, flush_interval=60.0)
+    bag.add_topic('/a', 'std_msgs/msg/String', [QosInfo()])
+    bag.add_topic('/b', 'std_msgs/msg/String', [QosInfo()])
+    written, queues = [], {t: bag.queue(t) for t in ('/a', '/b')}
+    for i in range(2000):
+        topic, log_time = ('/a', '/b')[i % 2], 1_000 + 10 * i - (5 if i % 9 == 0 else 0)
+        data = b'\x00\x01\x00\x00' + (20 + i % 40).to_bytes(4, 'little') + b'y' * (20 + i % 40)
+        if i % 5 == 0:
+            bag.write(topic, data, log_time)
+        else:
+            queue = queues[topic]
+            queue.items += (log_time, data)
+            if len(queue.items) >= queue.batch:
+                bag.pack()
+        written.append((topic, log_time, data))
+        assert bag.message_count == i + 1
+    assert sum(len(q.items) for q in queues.values()) > 0, 'some messages still queued'
+    assert bag.topic_counts() == {'/a': 1000, '/b': 1000}
+    assert bag.metadata()['rosbag2_bagfile_information']['message_count'] == 2000
+    big = bag.queue('/a')
+    assert big.batch > 2
+    big.items += (50_000, b'z' * 1024)   # a quarter of a chunk
+    bag.pack()
+    written.append(('/a', 50_000, b'z' * 1024))
+    assert big.batch == 2
+    bag.close()
+    big.items += (60_000, b'late')       # as a callback the executor had queued before close
+    bag.pack()
+    assert bag.message_count == 2001 and bag.topic_counts() == {'/a': 1001, '/b': 1000}
+    with open(bag.mcap_path, 'rb') as f:
+        reader = make_reader(f)
+        stats = reader.get_summary().statistics
+        by_topic = {}
+        for _, channel, message in reader.iter_messages(log_time_order=False):
+            by_topic.setdefault(channel.topic, []).append((message.log_time, message.data))
+    assert stats.message_count == 2001 and stats.chunk_count > 10
+    assert stats.message_start_time == min(t for _, t, _ in written)
+    assert stats.message_end_time == 50_000
+    for topic in ('/a', '/b'):
+        assert by_topic[topic] == [(t, d) for tp, t, d in written if tp == topic]
+
+
+def test_receive_times_follow_use_sim_time_when_it_changes(
+        ros_context, events_executor, node_factory, tmp_path):
+    """Wall time (the system clock rcl's ROS clock reads) until use_sim_time is set at run
+    time, then /clock's time, then wall time again once it is unset."""
+    from mcap.reader import make_reader
+    from rclpy.parameter import Parameter
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+    ensure_zstd()
+    rec = RecorderNode(context=ros_context, parameter_overrides=[
+        _param('bag', str(tmp_path / 'clock')), _param('topics', ['/x']),
+        _param('discovery_period', 0.05)])
+    node = node_factory('clock_source')
+    pub = node.create_publisher(String, '/x', 10)
+    clock = node.create_publisher(Clock, '/clock', 10)
+    events_executor.add_node(node)
+    events_executor.add_node(rec)
+    assert spin_until(events_executor, lambda: pub.get_subscription_count() > 0)
+    windows = []
+
+    def send(text):
+        count = rec.bag.message_count
+        before = time.time_ns()
+        pub.publish(String(data=text))
+        assert spin_until(events_executor, lambda: rec.bag.message_count == count + 1)
+        windows.append((before, time.time_ns()))
+
+    send('wall')
+    rec.set_parameters([Parameter('use_sim_time', value=True)])
+    assert spin_until(events_executor, lambda: clock.get_subscription_count() > 0)
+    sim_ns = 123_456_789_012
+
+    def clock_is_set():
+        clock.publish(Clock(clock=rclpy_time(sim_ns)))
+        return rec.get_clock().now().nanoseconds == sim_ns
+
+    assert spin_until(events_executor, clock_is_set)
+    send('sim')
+    rec.set_parameters([Parameter('use_sim_time', value=False)])
+    send('wall again')
+    rec.close()
+    rec.destroy_node()
+    with open(tmp_path / 'clock' / 'clock_0.mcap', 'rb') as f:
+        times = [m.log_time for _, _, m in make_reader(f).iter_messages(log_time_order=False)]
+    assert len(times) == 3 and times[1] == sim_ns
+    for t, (before, after) in zip(times[::2], windows[::2]):
+        assert before <= t <= after
+
+
+def rclpy_time(ns):
+    from builtin_interfaces.msg import Time
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
