@@ -4,10 +4,11 @@ A publisher subprocess sends /joint_states (sensor_msgs/JointState, the six join
 /joint_states) paced at a rate for --seconds, then reports how many it sent. In this process,
 on one EventsExecutor, either (a) a bare raw subscriber that only counts or (b) the recorder
 takes them; (c) a bare `mcap` writer writes the same serialised message with no ROS at all.
-Throughput is counted over first..last receipt; loss = sent - received, after a drain until
-nothing came for a second (and the recorder's detected loss: every loss must be detected);
+Throughput is counted over first..last receipt; loss = sent - received, after the publisher
+saw every message acknowledged (or 10 s passed) and a drain until nothing came for a second
+(and the recorder's detected loss: every loss must be detected);
 CPU us = this process's CPU time (all threads) per message received, at one paced rate for
-both consumers, the least of three interleaved runs each, a figure that a loaded machine
+both consumers, the least of five interleaved runs each, a figure that a loaded machine
 disturbs less than the rates.
 The zero-loss rate of each consumer is found by bisection (geometric, to --resolution) between
 --low and --high, the two consumers' runs interleaved so that the load of a shared machine
@@ -32,6 +33,7 @@ from benchlib import report
 PUBLISHER = textwrap.dedent('''
     import sys, time
     import rclpy
+    from rclpy.duration import Duration
     from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
     from sensor_msgs.msg import JointState
     rate, seconds = float(sys.argv[1]), float(sys.argv[2])
@@ -58,7 +60,9 @@ PUBLISHER = textwrap.dedent('''
             msg.header.stamp.nanosec = sent % 1000000000
             pub.publish(msg)
             sent += 1
-    time.sleep(0.5)  # reliable delivery of the tail before the writer goes away
+    # Reliable delivery of the tail before the writer goes away: a sample the writer still
+    # holds unacknowledged when it exits is lost without the reader ever seeing a gap.
+    pub.wait_for_all_acked(Duration(seconds=10))
     print(sent, flush=True)
     node.destroy_node()
     rclpy.shutdown()
