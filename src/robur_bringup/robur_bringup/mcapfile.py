@@ -130,19 +130,21 @@ class PackedChunk:
                                 publish_time)
         buffer += data
 
-    def add_batch(self, channel_id, flat):
-        """Append ``flat`` = [log_time, data, log_time, data, ...] (publish time = log time,
-        sequence 0), ending the chunk whenever it holds ``limit`` bytes (the recorder's path)."""
-        buffer, pack, limit = self.buffer, _MESSAGE.pack, self.limit
-        index = self._index.setdefault(channel_id, [])
+    def add_batch(self, flat):
+        """Append ``flat`` = [channel_id, log_time, data, channel_id, ...] (publish time = log
+        time, sequence 0), ending the chunk whenever it holds ``limit`` bytes (the recorder's
+        path)."""
+        buffer, indices, pack, limit = self.buffer, self._index, _MESSAGE.pack, self.limit
         items = iter(flat)
-        for log_time, data in zip(items, items):
+        for channel_id, log_time, data in zip(items, items, items):
+            index = indices.get(channel_id)
+            if index is None:
+                index = indices[channel_id] = []
             index += (log_time, len(buffer))
             buffer += pack(_OP_MESSAGE, 22 + len(data), channel_id, 0, log_time, log_time)
             buffer += data
             if len(buffer) > limit:
-                self.finish()           # calls end() and reset(): a new index list
-                index = self._index.setdefault(channel_id, [])
+                self.finish()           # end() and reset(): the same buffer and dict, cleared
 
     # -- what mcap.Writer calls ---------------------------------------------------------
 

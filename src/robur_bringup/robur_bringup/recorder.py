@@ -15,6 +15,7 @@ Durability: chunks are closed and the file made a complete MCAP (see `mcapfile`)
 every ``flush_interval`` seconds, and metadata.yaml is rewritten at the same time, so a
 SIGKILL loses at most one interval and both rosbags entry points still open the bag.
 """
+import collections
 import dataclasses
 import os
 import time
@@ -77,20 +78,23 @@ def offered_qos_yaml(profiles) -> str:
     return yaml.safe_dump(items, sort_keys=False, default_flow_style=False).rstrip('\n')
 
 
-# Received messages a queue holds before they are packed: at most this many, and at most about
-# chunk_size / _QUEUE_SHARE bytes (a large message is packed on arrival).
+# Received messages the queue holds before they are packed: at most this many, and about
+# chunk_size / _QUEUE_SHARE bytes at the mean size of the last packed batch (the first message,
+# and the one after a batch of messages that large, is packed on arrival). The recorder's flush
+# timer packs every half flush interval in any case.
 _QUEUE_MESSAGES = 256
 _QUEUE_SHARE = 8
 
 
 @dataclasses.dataclass
 class Queue:
-    """A topic's received messages not yet packed, as the recorder's callback appends them:
-    ``items`` = [log_time, data, log_time, data, ...]; ``BagWriter.pack`` is due once
-    ``len(items) >= batch``."""
+    """Received messages not yet packed, in arrival order over all topics, as the recorder's
+    callbacks append them: ``items`` = [channel_id, log_time, data, channel_id, ...];
+    ``BagWriter.pack`` is due once ``len(items) >= batch``. The file keeps that order: a reader
+    of a bag without a summary (one killed with SIGKILL) needs its messages in time order."""
 
     items: list = dataclasses.field(default_factory=list)
-    batch: int = 2
+    batch: int = 3
 
 
 @dataclasses.dataclass
@@ -102,7 +106,6 @@ class _Topic:
     type_hash: str
     channel_id: int
     count: int = 0
-    queue: Queue = dataclasses.field(default_factory=Queue)
 
 
 def bag_paths(bag: str):
@@ -125,6 +128,8 @@ class BagWriter:
         self.flush_interval = flush_interval
         self._clock = clock
         self._topics = {}
+        self._by_channel = {}
+        self.queue = Queue()
         self._schemas = {}
         self._start = 2**63 - 1   # log-time range, meaningful once _count > 0
         self._end = -1
@@ -155,7 +160,7 @@ class BagWriter:
         """Messages written, queued ones included while the bag is open."""
         if self._closed:
             return self._count
-        return self._count + sum(len(t.queue.items) for t in self._topics.values()) // 2
+        return self._count + len(self.queue.items) // 3
 
     @property
     def mcap_path(self) -> str:
@@ -163,37 +168,31 @@ class BagWriter:
 
     def topic_counts(self):
         """{topic: messages written}, queued ones included while the bag is open."""
-        queued = 0 if self._closed else 1
-        return {t.name: t.count + queued * (len(t.queue.items) // 2)
-                for t in self._topics.values()}
+        queued = collections.Counter(() if self._closed else self.queue.items[::3])
+        return {t.name: t.count + queued[t.channel_id] for t in self._topics.values()}
 
-    def queue(self, topic: str) -> Queue:
-        """The topic's `Queue` (registered with `add_topic`): what a receiver appends to, one
-        list append for the time and one for the data, instead of a `write` call per message."""
-        return self._topics[topic].queue
+    def channel_id(self, topic: str) -> int:
+        """The channel of a topic registered with `add_topic`, as `queue` items name it."""
+        return self._topics[topic].channel_id
 
     def pack(self) -> None:
-        """Pack every queued message into the open chunk (in arrival order per topic)."""
-        if self._closed:
+        """Pack the queued messages into the open chunk, in arrival order."""
+        items = self.queue.items
+        if self._closed or not items:
             return
-        for t in self._topics.values():
-            if t.queue.items:
-                self._pack(t)
-
-    def _pack(self, t: _Topic) -> None:
-        items = t.queue.items
-        times, datas = items[::2], items[1::2]
-        n = len(times)
-        self._guard(self._chunk.add_batch, t.channel_id, items)
+        channels, times, datas = items[::3], items[1::3], items[2::3]
+        self._guard(self._chunk.add_batch, items)
         items.clear()
-        t.count += n
+        for channel_id, n in collections.Counter(channels).items():
+            self._by_channel[channel_id].count += n
+        n = len(times)
         self._count += n
         size = sum(map(len, datas))
         self.data_bytes += size
         self._start = min(self._start, min(times))
         self._end = max(self._end, max(times))
-        t.queue.batch = 2 * max(1, min(_QUEUE_MESSAGES,
-                                       self._chunk_size * n // (_QUEUE_SHARE * max(size, 1))))
+        self.queue.batch = 3 * max(1, min(_QUEUE_MESSAGES,
+                                          self._chunk_size * n // (_QUEUE_SHARE * max(size, 1))))
 
     def has_topic(self, name: str) -> bool:
         return name in self._topics
@@ -215,8 +214,8 @@ class BagWriter:
             self._writer.register_channel, topic=name, message_encoding='cdr',
             schema_id=schema_id,
             metadata={'offered_qos_profiles': qos_yaml, 'topic_type_hash': type_hash})
-        self._topics[name] = _Topic(name, type_name, qos_yaml, qos_dicts(qos_profiles),
-                                    type_hash, channel_id)
+        self._topics[name] = self._by_channel[channel_id] = _Topic(
+            name, type_name, qos_yaml, qos_dicts(qos_profiles), type_hash, channel_id)
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int = None) -> None:
         """Append one serialised message (times in ns); flushes when the interval is due.
@@ -225,9 +224,9 @@ class BagWriter:
         the writer closes the chunk once it holds ``chunk_size`` bytes. The sequence number is 0,
         as rosbag2 Jazzy writes it.
         """
+        if self.queue.items:
+            self.pack()   # what came before, first
         t = self._topics[topic]
-        if t.queue.items:
-            self._pack(t)
         t.count += 1
         self._count += 1
         self.data_bytes += len(data)

@@ -201,13 +201,14 @@ class RecorderNode(Node):
         self.get_logger().info(f'recording {name} [{type_name}]')
 
     def _writer_callback(self, name):
-        # The hot path: two list appends per message; the bag packs a full queue. Packing
+        # The hot path: three list appends per message; the bag packs a full queue. Packing
         # stops with the recording: a callback the executor had queued before close() may
         # still run, but its message is neither written to the finished file nor counted.
-        queue = self.bag.queue(name)
+        queue, channel_id = self.bag.queue, self.bag.channel_id(name)
         append, items, stamp = queue.items.append, queue.items, self._stamp
 
         def on_message(data):
+            append(channel_id)
             append(stamp[0]())
             append(data)
             if len(items) >= queue.batch:

@@ -345,52 +345,49 @@ def test_packed_chunks_index_and_summarise_every_message(tmp_path):
 
 
 def test_queued_messages_are_counted_packed_in_order_and_dropped_after_close(tmp_path):
-    """The recorder's path (`BagWriter.queue` + `pack`) beside `write` on the same topic: every
-    message in the chunks in arrival order with its time, counted while queued, and messages
-    queued after close neither counted nor written; after a message larger than an eighth of a
-    chunk the next one is due for packing on arrival."""
+    """The recorder's path (`BagWriter.queue` + `pack`) beside `write`, two topics: every
+    message in the file in arrival order (what an unindexed reader needs) with its time,
+    counted while queued, and messages queued after close neither counted nor written; after
+    a message larger than an eighth of a chunk the next one is due for packing on arrival."""
     from mcap.reader import make_reader
     ensure_zstd()
     bag = BagWriter(str(tmp_path / 'queued'), chunk_size=4096, flush_interval=60.0)
     bag.add_topic('/a', 'std_msgs/msg/String', [QosInfo()])
     bag.add_topic('/b', 'std_msgs/msg/String', [QosInfo()])
-    written, queues = [], {t: bag.queue(t) for t in ('/a', '/b')}
+    written, queue = [], bag.queue
     for i in range(2000):
         topic, log_time = ('/a', '/b')[i % 2], 1_000 + 10 * i - (5 if i % 9 == 0 else 0)
         data = b'\x00\x01\x00\x00' + (20 + i % 40).to_bytes(4, 'little') + b'y' * (20 + i % 40)
         if i % 5 == 0:
             bag.write(topic, data, log_time)
         else:
-            queue = queues[topic]
-            queue.items += (log_time, data)
+            queue.items += (bag.channel_id(topic), log_time, data)
             if len(queue.items) >= queue.batch:
                 bag.pack()
         written.append((topic, log_time, data))
         assert bag.message_count == i + 1
-    assert sum(len(q.items) for q in queues.values()) > 0, 'some messages still queued'
+    assert queue.items, 'some messages still queued'
     assert bag.topic_counts() == {'/a': 1000, '/b': 1000}
     assert bag.metadata()['rosbag2_bagfile_information']['message_count'] == 2000
-    big = bag.queue('/a')
-    assert big.batch > 2
-    big.items += (50_000, b'z' * 1024)   # a quarter of a chunk
+    assert queue.batch > 3
+    queue.items += (bag.channel_id('/a'), 50_000, b'z' * 1024)   # a quarter of a chunk
     bag.pack()
     written.append(('/a', 50_000, b'z' * 1024))
-    assert big.batch == 2
+    assert queue.batch == 3
     bag.close()
-    big.items += (60_000, b'late')       # as a callback the executor had queued before close
+    queue.items += (bag.channel_id('/b'), 60_000, b'late')   # a callback queued before close
     bag.pack()
     assert bag.message_count == 2001 and bag.topic_counts() == {'/a': 1001, '/b': 1000}
     with open(bag.mcap_path, 'rb') as f:
         reader = make_reader(f)
         stats = reader.get_summary().statistics
-        by_topic = {}
-        for _, channel, message in reader.iter_messages(log_time_order=False):
-            by_topic.setdefault(channel.topic, []).append((message.log_time, message.data))
+        read = [(channel.topic, message.log_time, message.data)
+                for _, channel, message in reader.iter_messages(log_time_order=False)]
     assert stats.message_count == 2001 and stats.chunk_count > 10
     assert stats.message_start_time == min(t for _, t, _ in written)
     assert stats.message_end_time == 50_000
-    for topic in ('/a', '/b'):
-        assert by_topic[topic] == [(t, d) for tp, t, d in written if tp == topic]
+    assert sorted(stats.channel_message_counts.values()) == [1000, 1001]
+    assert read == written
 
 
 def test_receive_times_follow_use_sim_time_when_it_changes(
