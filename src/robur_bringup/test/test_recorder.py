@@ -369,6 +369,9 @@ def test_queued_messages_are_counted_packed_in_order_and_dropped_after_close(tmp
     assert queue.items, 'some messages still queued'
     assert bag.topic_counts() == {'/a': 1000, '/b': 1000}
     assert bag.metadata()['rosbag2_bagfile_information']['message_count'] == 2000
+    import yaml   # metadata.yaml through libyaml: the text PyYAML's own dumper writes
+    assert bag.metadata_yaml() == yaml.safe_dump(bag.metadata(), sort_keys=False,
+                                                 default_flow_style=False)
     assert queue.batch > 3
     queue.items += (bag.channel_id('/a'), 50_000, b'z' * 1024)   # a quarter of a chunk
     bag.pack()
