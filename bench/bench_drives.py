@@ -13,17 +13,16 @@
 import math
 import os
 import sys
-import threading
 import time
 import uuid
 
-import can
 import numpy as np
 from benchlib import machine, report
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'test'))
 
 from robur_drives.busload import frame_bits, worst_case_bits  # noqa: E402
+from robur_drives.buslog import BusLog  # noqa: E402
 from robur_drives.config import BusConfig  # noqa: E402
 from robur_drives.emulator import DriveEmulator  # noqa: E402
 from robur_drives.master import DriveBus  # noqa: E402
@@ -35,21 +34,6 @@ NODES = (1, 2, 3, 4)
 SLOW_IDS = {base + n for base in (0x380, 0x480) for n in NODES}
 TPDO_IDS = {base + n for base in (0x180, 0x280) for n in NODES} | SLOW_IDS
 RPDO_IDS = {base + n for base in (0x200, 0x300) for n in NODES}
-
-
-class Frames(can.Listener):
-    def __init__(self, channel):
-        self.frames, self.lock = [], threading.Lock()
-        self.bus = can.Bus(interface='virtual', channel=channel)
-        self.notifier = can.Notifier(self.bus, [self], timeout=0.01)
-
-    def on_message_received(self, msg):
-        with self.lock:
-            self.frames.append((msg.timestamp, msg.arbitration_id, bytes(msg.data)))
-
-    def close(self):
-        self.notifier.stop()
-        self.bus.shutdown()
 
 
 def cycles_of(frames):
@@ -76,7 +60,7 @@ def bus_load(n=1000, **config):
     for _ in range(10):
         bus.cycle(None)
     assert all(m.armed for m in bus.motors), [m.state for m in bus.motors]
-    listen = Frames(channel)
+    listen = BusLog(channel)
     start = [m.position for m in bus.motors]
     for k in range(n):
         t = k / rate
@@ -132,7 +116,7 @@ def latency(seconds=2.0):
             armed = system.start()
             assert system.run_until(armed + 0.3)
             if kind == 'bridge':
-                listen = Frames(channel)
+                listen = BusLog(channel)
             t0, w0 = system.sim_time, time.perf_counter()
             assert system.run_until(t0 + seconds)
             out[f'{kind}_tick_ms'] = 1e3 * (time.perf_counter() - w0) / (

@@ -5,32 +5,16 @@ of one process only (this kernel has no vcan module, and the tests must pass on 
 machine of this kind), so the emulator, the bridge and the listener each open their own
 bus on one channel named per test.
 """
-import threading
 import uuid
 
-import can
 import pytest
 
-from robur_drives import cia402
+from robur_drives import buslog, cia402
 from robur_drives.emulator import DriveEmulator
 
 
-class BusLog(can.Listener):
-    """Every frame on the bus, as (wall time, COB-ID, bytes), from a bus of its own."""
-
-    def __init__(self, channel):
-        self.frames = []
-        self.lock = threading.Lock()
-        self.bus = can.Bus(interface='virtual', channel=channel)
-        self.notifier = can.Notifier(self.bus, [self], timeout=0.01)
-
-    def on_message_received(self, msg):
-        with self.lock:
-            self.frames.append((msg.timestamp, msg.arbitration_id, bytes(msg.data)))
-
-    def close(self):
-        self.notifier.stop()
-        self.bus.shutdown()
+class BusLog(buslog.BusLog):
+    """Every frame on the bus (``robur_drives.buslog``), and the drives' states in it."""
 
     def statewords(self, node_id):
         """The CiA 402 states node ``node_id`` reported in its TPDO1, changes only."""
