@@ -51,8 +51,8 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
+from robur_cdr.joint_state import JointStateFields, read_joint_state
 from robur_hw_sim import jit
-from robur_hw_sim.cdr import JointCommand, read_joint_state
 from robur_hw_sim.command_source import PublisherTap, SourceLock
 from robur_hw_sim.aero import WingAero, regime_pitch
 from robur_hw_sim.config import (GROUPS, TOP, StartupError,  # noqa: F401 (StartupError: API)
@@ -195,14 +195,14 @@ class HwSimNode(Node):
     # -- commands --------------------------------------------------------------------
 
     def _parse(self, msg):
-        """Setpoints [(u, u̇, τ)] × 4 from a command (``JointCommand``), or None (rejected)."""
+        """Setpoints [(u, u̇, τ)] × 4 from a command (``JointStateFields``), or None (rejected)."""
         return parse_setpoints(self.plant, msg.name, msg.position, msg.velocity, msg.effort)
 
     def _on_command_raw(self, raw):
         for data, gid in self.tap.take(raw):
             msg = read_joint_state(data, _MOTOR_NAMES)
             if msg is None:     # (not plain little-endian CDR: the ordinary way)
-                msg = JointCommand.of(deserialize_message(data, JointState))
+                msg = JointStateFields.of(deserialize_message(data, JointState))
             self._on_command(msg, gid)
 
     def _on_command(self, msg, gid):

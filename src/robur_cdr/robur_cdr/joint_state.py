@@ -1,9 +1,10 @@
 """A sensor_msgs/JointState read straight from its serialized (CDR) bytes, without rclpy.
 
-hw_sim's /motor_commands subscription is raw (``command_source``); building a JointState
-message from the bytes (``rclpy.serialization.deserialize_message``: the message, its header
-and stamp objects, each field's setter checks) costs about 11 µs, reading the five fields
-with ``struct`` about a third of that. Little-endian plain CDR, as the ROS 2 middlewares
+hw_sim's /motor_commands subscription and the controller's /joint_states subscription are raw
+(the 1 kHz lockstep path); building a JointState message from the bytes
+(``rclpy.serialization.deserialize_message``: the message, its header and stamp objects, each
+field's setter checks) costs about 11 µs, reading the five fields with ``struct`` about a
+third of that. Both nodes read here, so neither depends on the other. Little-endian plain CDR, as the ROS 2 middlewares
 write it: a 4-byte encapsulation header, then each value aligned to its size from the end of
 that header. Anything else (big-endian, a truncated or inconsistent buffer) gives None, and
 the caller deserializes the message the ordinary way.
@@ -17,8 +18,8 @@ _STAMP = struct.Struct('<iI')
 NS = 1_000_000_000
 
 
-class JointCommand(NamedTuple):
-    """The fields of a JointState that hw_sim reads (stamp in integer ns)."""
+class JointStateFields(NamedTuple):
+    """The fields of a JointState that the nodes read (stamp in integer ns)."""
 
     stamp_ns: int
     name: list
@@ -45,7 +46,7 @@ def _encoded_names(names):
 
 
 def read_joint_state(raw, usual_names):
-    """``JointCommand`` of the serialized JointState ``raw``, or None (not plain little-endian
+    """``JointStateFields`` of the serialized JointState ``raw``, or None (not plain little-endian
     CDR, or not a whole message). ``usual_names``: the name list most messages carry; when
     the bytes spell it, that very list is the result's ``name`` (no decoding)."""
     if raw[:2] != _CDR_LE:
@@ -74,7 +75,7 @@ def read_joint_state(raw, usual_names):
         return None
     if off > len(raw):
         return None
-    return JointCommand(sec * NS + nanosec, names, *values)
+    return JointStateFields(sec * NS + nanosec, names, *values)
 
 
 def _align(off, size):

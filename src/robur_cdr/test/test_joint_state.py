@@ -5,10 +5,9 @@ import random
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
-from robur_hw_sim.cdr import JointCommand, read_joint_state
-from robur_hw_sim.readout import MOTORS
+from robur_cdr.joint_state import JointStateFields, read_joint_state
 
-USUAL = list(MOTORS)
+USUAL = ['motor_1', 'motor_2', 'motor_3', 'motor_4']
 
 
 def random_message(rng):
@@ -33,7 +32,7 @@ def same(a, b):
 
 
 def key(command):
-    """A comparable form of a ``JointCommand`` (NaN equal to NaN)."""
+    """A comparable form of a ``JointStateFields`` (NaN equal to NaN)."""
     return (command.stamp_ns, command.name,
             *([float(x).hex() for x in v] for v in command[2:]))
 
@@ -43,7 +42,7 @@ def test_fields_equal_rclpys_deserialisation_bit_for_bit():
     usual = 0
     for _ in range(400):
         raw = serialize_message(random_message(rng))
-        got, want = read_joint_state(raw, USUAL), JointCommand.of(deserialize_message(raw,
+        got, want = read_joint_state(raw, USUAL), JointStateFields.of(deserialize_message(raw,
                                                                                     JointState))
         assert got is not None
         assert got.stamp_ns == want.stamp_ns and got.name == want.name
