@@ -15,7 +15,8 @@ from robur_control.params import StartupError, geometry_specs
 from robur_control.tracker import MEASUREMENTS, Measurement, TrackerConfig
 
 MOTORS = ('motor_1', 'motor_2', 'motor_3', 'motor_4')
-_JOINT_ORDER = list(MOTORS) + ['dihedral', 'shoulder_incidence']
+# /joint_states names in the simulator's (and usual) order.
+JOINT_ORDER = list(MOTORS) + ['dihedral', 'shoulder_incidence']
 _OWN = [
     ('mode', 'redundant', f'control law: one of {MODES} (doc/design.md)', None, True),
     ('measurement', 'wing_encoders', f'θm, ϕm from: one of {MEASUREMENTS}', None, True),
@@ -96,7 +97,7 @@ def measurement_from(names, position, velocity, mode):
     ``mode``: the ``measurement`` parameter (the wing angles are read only from the wing
     encoders); speeds missing (no velocity per name) read as 0.
     """
-    if names == _JOINT_ORDER and len(position) == 6:
+    if names == JOINT_ORDER and len(position) == 6:
         # The simulator's (and usual) order: read by index, no look-ups.
         u = list(position[:4])
         u_dot = list(velocity[:4]) if len(velocity) == 6 else [0.0] * 4

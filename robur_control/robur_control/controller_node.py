@@ -31,14 +31,16 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from rclpy.time import Time
+from robur_cdr.joint_state import JointStateFields, read_joint_state
 from robur_msgs.msg import DrivesStatus, MechanismState, WingState
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from robur_control.controller_core import (SPECS, command_values, configure, measurement_from,
-                                           wing_state_rows)
-from robur_control.messages import (diagnostics, motor_command, stamp_ns,
+from robur_control.controller_core import (JOINT_ORDER, SPECS, command_values, configure,
+                                           measurement_from, wing_state_rows)
+from robur_control.messages import (diagnostics, motor_command,
                                     window_from_msg)
 from robur_control.node_clock import on_every_clock_update
 from robur_control.params import declare
@@ -81,7 +83,9 @@ class ControllerNode(Node):
         self.state_msg = WingState(front=MechanismState(name='front'),
                                    rear=MechanismState(name='rear'))
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(JointState, '/joint_states', self._on_joint_states, 10)
+        # Raw: the fields read from the bytes (robur_cdr), cheaper than a message built from them.
+        self.create_subscription(JointState, '/joint_states', self._on_joint_states_raw, 10,
+                                 raw=True)
         self.create_subscription(JointTrajectory, '/wing/trajectory', self._on_trajectory, 10)
         self.create_subscription(DrivesStatus, '/drives/status', self._on_drives, 10)
         if self.lockstep:
@@ -114,14 +118,25 @@ class ControllerNode(Node):
     def _on_drives(self, msg):
         self.drives_armed = bool(msg.drives) and all(d.armed for d in msg.drives)
 
-    def _on_joint_states(self, msg):
-        measurement, reason = measurement_from(msg.name, msg.position, msg.velocity,
+    def _on_joint_states_raw(self, raw):
+        fields = read_joint_state(raw, JOINT_ORDER)
+        if fields is None:      # (not plain little-endian CDR: the ordinary way)
+            try:
+                fields = JointStateFields.of(deserialize_message(raw, JointState))
+            except RuntimeError as error:   # (rclpy's RMWError: bytes that are no JointState)
+                self._reject('rejected_joint_states', f'undecodable joint state: {error}')
+                return
+        self._on_joint_states(fields)
+
+    def _on_joint_states(self, fields):
+        """A joint state's ``JointStateFields``: the measurement, and under lockstep the tick."""
+        measurement, reason = measurement_from(fields.name, fields.position, fields.velocity,
                                                self.p['measurement'])
         if measurement is None:
             self._reject('rejected_joint_states', reason)
             return
         self.measurement = measurement
-        self.measured_ns = stamp_ns(msg.header.stamp)
+        self.measured_ns = fields.stamp_ns
         if not self.lockstep:
             return
         tick_ns = self.measured_ns - self.measured_ns % self.period_ns

@@ -1,6 +1,7 @@
 """Both nodes with a stub lockstep plant in one process, on the harness's context, sim time."""
 import math
 import os
+import struct
 import subprocess
 import sys
 import time
@@ -8,7 +9,9 @@ import time
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.time import Time
+from robur_cdr.joint_state import JointStateFields
 
 from robur_kinematics.table1 import TRIMS
 from robur_testing import spin_until
@@ -22,7 +25,7 @@ from robur_control.controller_node import ControllerNode
 from robur_control.generator_node import TrajectoryGeneratorNode
 from robur_control.messages import stamp_ns, window_from_msg, window_to_msg
 from robur_control.params import StartupError
-from robur_control.stub_plant import StubPlantNode
+from robur_control.stub_plant import NAMES, StubPlantNode
 from robur_control.waveforms import Periodic, PhaseClock, SinusoidShape
 from robur_control.window import NS, sample
 
@@ -428,11 +431,100 @@ def test_malformed_joint_states_are_rejected_and_counted(ros_context, names, pos
     controller = ControllerNode(context=ros_context, parameter_overrides=params())
     try:
         msg = JointState(name=names, position=positions, velocity=velocities)
-        controller._on_joint_states(msg)
+        controller._on_joint_states_raw(serialize_message(msg))
         assert controller.counters['rejected_joint_states'] == 1
         assert controller.measurement is None
     finally:
         controller.destroy_node()
+
+
+def big_endian(msg):
+    """The CDR_BE bytes of a JointState (a middleware may send them; rclpy reads them)."""
+    out = bytearray()
+
+    def put(fmt, *values):
+        out.extend(b'\x00' * (-len(out) % struct.calcsize(fmt[-1])))
+        out.extend(struct.pack('>' + fmt, *values))
+
+    def text(value):
+        data = value.encode() + b'\x00'
+        put('I', len(data))
+        out.extend(data)
+
+    put('iI', msg.header.stamp.sec, msg.header.stamp.nanosec)
+    text(msg.header.frame_id)
+    put('I', len(msg.name))
+    for name in msg.name:
+        text(name)
+    for values in (msg.position, msg.velocity, msg.effort):
+        put('I', len(values))
+        if len(values):
+            put(f'{len(values)}d', *values)
+    return b'\x00\x00\x00\x00' + bytes(out)
+
+
+def test_undecodable_joint_state_bytes_are_rejected_and_counted(ros_context):
+    controller = ControllerNode(context=ros_context, parameter_overrides=params())
+    good = serialize_message(JointState(name=NAMES, position=[0.1] * 6))
+    try:
+        for n, raw in enumerate((b'', b'\x00\x01', b'\xff' * 40, good[:20],
+                                 b'\x00\x00' + good[2:]), 1):   # (the last: LE bytes marked BE)
+            controller._on_joint_states_raw(raw)
+            assert controller.counters['rejected_joint_states'] == n
+        assert controller.measurement is None
+        msg = JointState(name=NAMES, position=[0.1 * k for k in range(6)], velocity=[0.5] * 6)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 3, 7
+        controller._on_joint_states_raw(big_endian(msg))       # read the ordinary way
+        assert controller.counters['rejected_joint_states'] == 5
+        assert controller.measured_ns == 3 * NS + 7
+        assert list(controller.measurement.u) == list(msg.position[:4])
+        assert list(controller.measurement.u_dot) == [0.5] * 4
+        assert controller.measurement.shoulder_incidence == msg.position[5]
+    finally:
+        controller.destroy_node()
+
+
+def lockstep_commands(ros_context, feed, ticks=400):
+    """The commands (stamp, positions, velocities) a controller sends in a lockstep loop without DDS on the stub
+    plant, each joint state handed over by ``feed(controller, JointState)``: drives armed at
+    tick 10, a trajectory at tick 20."""
+    plant = StubPlantNode(start=START, context=ros_context)
+    controller = ControllerNode(context=ros_context, parameter_overrides=params(
+        start_blend_time=0.1, trajectory_timeout=5.0))
+    sent = []
+    controller.command_pub.publish = lambda m: sent.append(
+        m if isinstance(m, bytes) else serialize_message(m))
+    try:
+        velocity = [0.0] * 4
+        for k in range(ticks):
+            msg = JointState(name=NAMES, position=plant.u + list(plant.wing_angles()),
+                             velocity=velocity + [0.0, 0.0])
+            msg.header.stamp = Time(nanoseconds=plant.t_ns).to_msg()
+            controller.drives_armed = k >= 10
+            if k == 20:
+                controller._on_trajectory(one_window_msg(plant.t_ns, seconds=0.5))
+            count = len(sent)
+            feed(controller, msg)
+            assert len(sent) == count + 1
+            command = deserialize_message(sent[-1], JointState)
+            plant.u, velocity = list(command.position), list(command.velocity)
+            sent[-1] = (stamp_ns(command.header.stamp), tuple(plant.u), tuple(velocity))
+            plant.t_ns += plant.period_ns
+        assert controller.tracker.state == 'tracking'
+        return sent
+    finally:
+        controller.destroy_node()
+        plant.destroy_node()
+
+
+def test_commands_are_the_same_from_the_raw_read_and_the_ordinary_one(ros_context):
+    raw = lockstep_commands(ros_context, lambda c, m: c._on_joint_states_raw(serialize_message(m)))
+    both_endian = lockstep_commands(ros_context,
+                                    lambda c, m: c._on_joint_states_raw(big_endian(m)))
+    message = lockstep_commands(ros_context,
+                                lambda c, m: c._on_joint_states(JointStateFields.of(m)))
+    assert raw == message and both_endian == message
+    assert len(set(raw)) == len(raw)      # (distinct commands: the loop moves)
 
 
 def test_the_wing_state_message_carries_the_rows_field_by_field(ros_context):
@@ -454,16 +546,16 @@ def test_the_wing_state_message_carries_the_rows_field_by_field(ros_context):
 
 
 def test_large_finite_values_are_no_rejection_and_one_infinite_one_is():
-    from robur_control.controller_core import _JOINT_ORDER, command_values, measurement_from
+    from robur_control.controller_core import JOINT_ORDER, command_values, measurement_from
     from robur_control.law import Command
     from robur_control.tracker import Tick
     huge = [1e308] * 6                   # their sum overflows: each value is checked then
-    assert measurement_from(_JOINT_ORDER, huge, huge, 'wing_encoders')[0] is not None
+    assert measurement_from(JOINT_ORDER, huge, huge, 'wing_encoders')[0] is not None
     for field, read in (('position', 6), ('velocity', 4)):   # (the wings' speeds unread)
         for i in range(read):
             values = {'position': [0.1] * 6, 'velocity': [0.2] * 6}
             values[field][i] = -math.inf
-            m, reason = measurement_from(_JOINT_ORDER, values['position'], values['velocity'],
+            m, reason = measurement_from(JOINT_ORDER, values['position'], values['velocity'],
                                          'wing_encoders')
             assert m is None and 'NaN or infinite' in reason
     finite = Command(*([1e308] * 11), False, False, False)
