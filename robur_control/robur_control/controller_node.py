@@ -34,19 +34,19 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.time import Time
 from robur_cdr.joint_state import JointStateFields, read_joint_state
-from robur_msgs.msg import DrivesStatus, MechanismState, WingState
+from robur_msgs.msg import DrivesStatus, WingState
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from robur_control.controller_core import (JOINT_ORDER, SPECS, command_values, configure,
-                                           measurement_from, wing_state_rows)
-from robur_control.messages import (diagnostics, motor_command,
-                                    window_from_msg)
+from robur_control.controller_core import (JOINT_ORDER, MOTORS, SPECS, command_values,
+                                           configure, measurement_from, wing_state_rows)
+from robur_control.messages import diagnostics, window_from_msg
 from robur_control.node_clock import on_every_clock_update
 from robur_control.params import declare
 from robur_control.shell import run_node
 from robur_control.tracker import Tracker
 from robur_control.window import NS, REJECTIONS
+from robur_control.wire import CommandWriter, WingStateWriter
 
 _DIAG_PERIOD = 1.0
 _CATCH_UP = 10  # ticks a late real-time timer may make up
@@ -79,9 +79,9 @@ class ControllerNode(Node):
         # lets a recorder across a link catch up after a hiccup instead of losing data.
         self.command_pub = self.create_publisher(JointState, '/motor_commands', TELEMETRY_DEPTH)
         self.state_pub = self.create_publisher(WingState, '/wing/state', TELEMETRY_DEPTH)
-        self.command_msg = motor_command(0, [0.0] * 4, [0.0] * 4)
-        self.state_msg = WingState(front=MechanismState(name='front'),
-                                   rear=MechanismState(name='rear'))
+        # Both written as CDR bytes (robur_control.wire): no message objects per tick.
+        self.command_writer = CommandWriter(MOTORS)
+        self.state_writer = WingStateWriter()
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         # Raw: the fields read from the bytes (robur_cdr), cheaper than a message built from them.
         self.create_subscription(JointState, '/joint_states', self._on_joint_states_raw, 10,
@@ -177,11 +177,8 @@ class ControllerNode(Node):
         if values is None:
             self._reject('rejected_non_finite', 'non-finite command not sent')
             return
-        # One message refilled (it is serialised on publish): the last command sent.
-        self.last_command = msg = self.command_msg
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(tick_ns, NS)
-        msg.position, msg.velocity = values
-        self.command_pub.publish(self.last_command)
+        self.last_command = self.command_writer.write(tick_ns, *values)     # (sent again on a
+        self.command_pub.publish(self.last_command)                          # repeated state)
         self.last_tick_ns = tick_ns
         self.ticks += 1
         for c in result.commands:
@@ -196,17 +193,9 @@ class ControllerNode(Node):
             self.publish_diagnostics(tick_ns)
 
     def _wing_state(self, tick_ns, result):
-        """The /wing/state message, one object reused (field setters cost less than __init__)."""
-        msg = self.state_msg
-        msg.mode = result.mode
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(tick_ns, NS)
-        for m, row in zip((msg.front, msg.rear), wing_state_rows(self.tracker.g, result)):
-            # MECHANISM_FIELDS in one assignment (a setattr loop takes about 1.8 times as long).
-            (m.alpha, m.alpha_dot, m.phi, m.phi_dot, m.phi_desired, m.theta, m.theta_measured,
-             m.theta_desired, m.theta_dot_desired, m.lambda_distance, m.j_alpha, m.j_phi,
-             m.root_margin, m.reach_margin, m.monotonic_margin, m.singular, m.speed_saturated,
-             m.accel_saturated) = row
-        return msg
+        """The /wing/state message of a tick, serialised."""
+        return self.state_writer.write(tick_ns, result.mode,
+                                       *wing_state_rows(self.tracker.g, result))
 
     def publish_diagnostics(self, tick_ns=None):
         """Under lockstep on the sim grid (stamped with the tick), else on the wall clock."""

@@ -17,6 +17,7 @@ from robur_kinematics.table1 import TRIMS
 from robur_testing import spin_until
 
 from diagnostic_msgs.msg import DiagnosticArray
+from robur_msgs.msg import WingState
 from robur_msgs.srv import SetFlightRegime
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
@@ -536,7 +537,10 @@ def test_the_wing_state_message_carries_the_rows_field_by_field(ros_context):
         commands = [Command(*(0.01 * (k + 20 * i) for k in range(11)), bool(i), not i, bool(i))
                     for i in range(2)]
         result = Tick(commands, [0.3, 0.4], [0.5, 0.6], [0.7, 0.8], [0.9, 1.0], 'redundant')
-        msg = controller._wing_state(123 * NS // 1000, result)
+        msg = deserialize_message(controller._wing_state(123 * NS // 1000, result), WingState)
+        assert (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.mode) == (0, 123_000_000,
+                                                                              'redundant')
+        assert (msg.front.name, msg.rear.name) == ('front', 'rear')
         rows = wing_state_rows(controller.tracker.g, result)
         for state, row in zip((msg.front, msg.rear), rows):
             assert [getattr(state, name) for name in MECHANISM_FIELDS] == list(row)
