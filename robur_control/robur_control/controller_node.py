@@ -33,7 +33,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from rclpy.time import Time
-from robur_cdr.joint_state import JointStateFields, read_joint_state
+from robur_cdr.joint_state import JointStateFields, UsualReader
 from robur_msgs.msg import DrivesStatus, WingState
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
@@ -84,6 +84,7 @@ class ControllerNode(Node):
         self.state_writer = WingStateWriter()
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         # Raw: the fields read from the bytes (robur_cdr), cheaper than a message built from them.
+        self.joint_state_reader = UsualReader(JOINT_ORDER)
         self.create_subscription(JointState, '/joint_states', self._on_joint_states_raw, 10,
                                  raw=True)
         self.create_subscription(JointTrajectory, '/wing/trajectory', self._on_trajectory, 10)
@@ -119,7 +120,7 @@ class ControllerNode(Node):
         self.drives_armed = bool(msg.drives) and all(d.armed for d in msg.drives)
 
     def _on_joint_states_raw(self, raw):
-        fields = read_joint_state(raw, JOINT_ORDER)
+        fields = self.joint_state_reader.read(raw)
         if fields is None:      # (not plain little-endian CDR: the ordinary way)
             try:
                 fields = JointStateFields.of(deserialize_message(raw, JointState))

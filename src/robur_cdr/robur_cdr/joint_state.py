@@ -45,6 +45,15 @@ def _encoded_names(names):
     return out
 
 
+def _names_mask(names):
+    """``_encoded_names(names)`` with 0xff for each byte of a count or a string, 0 for padding."""
+    out = b'\xff' * 4
+    for name in names:
+        out += b'\xff' * (4 + len(name.encode()) + 1)
+        out += b'\x00' * (-len(out) % 4)
+    return out
+
+
 def read_joint_state(raw, usual_names):
     """``JointStateFields`` of the serialized JointState ``raw``, or None (not plain little-endian
     CDR, or not a whole message). ``usual_names``: the name list most messages carry; when
@@ -107,3 +116,40 @@ def _names_bytes(names):
     if key not in _NAMES_BYTES:
         _NAMES_BYTES[key] = _encoded_names(names)
     return _NAMES_BYTES[key]
+
+
+class UsualReader:
+    """``read_joint_state(raw, names)``, one ``struct`` read when the bytes have the layout of
+    the usual message: an empty frame_id, ``names``, and as many positions, velocities and
+    efforts (hw_sim's /joint_states); any other message is read by ``read_joint_state``."""
+
+    def __init__(self, names):
+        if not names:
+            raise ValueError('UsualReader: no names (empty arrays are not padded)')
+        self.names, n = names, len(names)
+        self._frame = _U32.pack(1) + b'\x00'               # frame_id '' (then 3 bytes padding)
+        # The names' bytes as an integer, their padding (unspecified bytes) masked out.
+        spelled = _names_bytes(names)
+        self._names = int.from_bytes(spelled, 'little')
+        self._mask = int.from_bytes(_names_mask(names), 'little')
+        off, fmt = 20 + len(spelled), '<'
+        self._at = off
+        for _ in range(3):                                 # count, padding to 8, n doubles
+            pad = -off % 8      # (off + 4, after the count, from the end of the header)
+            fmt += f'I{pad}x{n}d'
+            off += 4 + pad + 8 * n
+        self._values = struct.Struct(fmt)
+        self._end = off
+
+    def read(self, raw):
+        """``JointStateFields`` of ``raw``, or None as ``read_joint_state`` gives it."""
+        if (raw[:2] != _CDR_LE or raw[12:17] != self._frame or len(raw) < self._end
+                or int.from_bytes(raw[20:self._at], 'little') & self._mask != self._names):
+            return read_joint_state(raw, self.names)
+        values = self._values.unpack_from(raw, self._at)
+        n = len(self.names)
+        if values[0] != n or values[n + 1] != n or values[2 * n + 2] != n:
+            return read_joint_state(raw, self.names)
+        sec, nanosec = _STAMP.unpack_from(raw, 4)
+        return JointStateFields(sec * NS + nanosec, self.names, values[1:n + 1],
+                                values[n + 2:2 * n + 2], values[2 * n + 3:])

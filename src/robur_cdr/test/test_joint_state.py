@@ -62,3 +62,43 @@ def test_truncated_or_big_endian_bytes_give_none():
             # a prefix either fails or, cut in trailing padding, reads the same message
             assert got is None or key(got) == whole
         assert read_joint_state(b'\x00\x00' + raw[2:], USUAL) is None     # CDR_BE
+
+
+def test_the_usual_reader_reads_what_read_joint_state_does(monkeypatch):
+    from robur_cdr import joint_state
+    rng = random.Random(5)
+    reader = joint_state.UsualReader(USUAL)
+    for _ in range(300):
+        msg = random_message(rng)
+        if rng.random() < 0.3:      # the usual layout: names, and a value of each per name
+            msg.name = USUAL
+            for field in ('position', 'velocity', 'effort'):
+                setattr(msg, field, [rng.uniform(-10, 10) for _ in USUAL])
+        raw = serialize_message(msg)
+        for cut in (len(raw), len(raw) - 8, rng.randrange(len(raw))):
+            want = read_joint_state(raw[:cut], USUAL)
+            got = reader.read(raw[:cut])
+            assert (got is None) == (want is None)
+            assert got is None or key(got) == key(want)
+    usual = serialize_message(JointState(name=USUAL, position=[1.0] * 4, velocity=[2.0] * 4,
+                                         effort=[3.0] * 4))
+    monkeypatch.setattr(joint_state, 'read_joint_state', None)    # one struct read, no other
+    assert key(reader.read(usual)) == (0, USUAL, *([float(k).hex()] * 4 for k in (1, 2, 3)))
+
+
+def test_the_usual_reader_ignores_the_padding_bytes(monkeypatch):
+    from robur_cdr import joint_state
+    names = ['motor_1', 'dihedral', 'x']        # padded after 'dihedral' and 'x'
+    reader = joint_state.UsualReader(names)
+    msg = JointState(name=names, position=[1.0] * 3, velocity=[2.0] * 3, effort=[3.0] * 3)
+    raw = bytearray(serialize_message(msg))
+    for k, byte in enumerate(joint_state._names_mask(names)):
+        if byte == 0:                           # (CDR leaves padding unspecified)
+            raw[20 + k] = 0xAB
+    raw[17:20] = b'\xcd' * 3                    # after the frame_id
+    monkeypatch.setattr(joint_state, 'read_joint_state', None)
+    got = reader.read(bytes(raw))
+    assert got.name is names and key(got)[2:] == tuple([float(k).hex()] * 3 for k in (1, 2, 3))
+    raw[21] ^= 1                                # a name's count: not the usual layout
+    monkeypatch.undo()
+    assert joint_state.UsualReader(names).read(bytes(raw)) is None
