@@ -40,13 +40,13 @@ from trajectory_msgs.msg import JointTrajectory
 
 from robur_control.controller_core import (JOINT_ORDER, MOTORS, SPECS, command_values,
                                            configure, measurement_from, wing_state_rows)
-from robur_control.messages import diagnostics, window_from_msg
+from robur_control.messages import diagnostics, window_from_msg, window_from_points
 from robur_control.node_clock import on_every_clock_update
 from robur_control.params import declare
 from robur_control.shell import run_node
 from robur_control.tracker import Tracker
 from robur_control.window import NS, REJECTIONS
-from robur_control.wire import CommandWriter, WingStateWriter
+from robur_control.wire import CommandWriter, WingStateWriter, read_trajectory
 
 _DIAG_PERIOD = 1.0
 _CATCH_UP = 10  # ticks a late real-time timer may make up
@@ -87,7 +87,8 @@ class ControllerNode(Node):
         self.joint_state_reader = UsualReader(JOINT_ORDER)
         self.create_subscription(JointState, '/joint_states', self._on_joint_states_raw, 10,
                                  raw=True)
-        self.create_subscription(JointTrajectory, '/wing/trajectory', self._on_trajectory, 10)
+        self.create_subscription(JointTrajectory, '/wing/trajectory', self._on_trajectory_raw, 10,
+                                 raw=True)
         self.create_subscription(DrivesStatus, '/drives/status', self._on_drives, 10)
         if self.lockstep:
             # Every /clock update, not a ROS-time timer (robur_control.node_clock says why).
@@ -106,8 +107,20 @@ class ControllerNode(Node):
         self.counters[key] += 1
         self.get_logger().warning(f'{key}: {reason}', throttle_duration_sec=1.0)
 
-    def _on_trajectory(self, msg):
-        window, code, reason = window_from_msg(msg)
+    def _on_trajectory_raw(self, raw):
+        fields = read_trajectory(raw)
+        if fields is not None:
+            self._on_trajectory(*window_from_points(*fields))
+            return
+        try:        # (another layout, or not plain little-endian CDR: the ordinary way)
+            msg = deserialize_message(raw, JointTrajectory)
+        except RuntimeError as error:   # (rclpy's RMWError: bytes that are no JointTrajectory)
+            self._reject('rejected_undecodable', f'trajectory rejected: {error}')
+            return
+        self._on_trajectory(*window_from_msg(msg))
+
+    def _on_trajectory(self, window, code, reason):
+        """``window_from_msg``'s result for a received trajectory."""
         if window is None:
             self._reject(f'rejected_{code}', f'trajectory rejected, last valid one kept: {reason}')
             return

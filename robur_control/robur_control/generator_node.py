@@ -27,11 +27,12 @@ from robur_msgs.srv import SetFlightRegime
 from trajectory_msgs.msg import JointTrajectory
 
 from robur_control.generator_core import SPECS, Generator, regime_message
-from robur_control.messages import diagnostics, window_to_msg
+from robur_control.messages import diagnostics
 from robur_control.motion import regime_parameters
 from robur_control.node_clock import NodeClockPeriodic
 from robur_control.params import declare
 from robur_control.shell import run_node
+from robur_control.wire import TrajectoryWriter
 
 class TrajectoryGeneratorNode(Node):
     """Publishes /wing/trajectory windows; see the module docstring."""
@@ -44,6 +45,7 @@ class TrajectoryGeneratorNode(Node):
         self.refusals = 0
         self.last_publish_wall = -math.inf
         self.pub = self.create_publisher(JointTrajectory, '/wing/trajectory', 10)
+        self.writer = TrajectoryWriter()
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.add_on_set_parameters_callback(self._on_set)
         self.create_service(SetFlightRegime, '~/set_flight_regime', self._on_regime)
@@ -106,7 +108,7 @@ class TrajectoryGeneratorNode(Node):
     def publish_window(self, start_ns=None):
         window = (self.core.window_now(self._now_ns()) if start_ns is None
                   else self.core.window(start_ns))
-        self.pub.publish(window_to_msg(window))
+        self.pub.publish(self.writer.write(window))     # (window_to_msg's bytes)
         self.published += 1
         self.last_publish_wall = time.monotonic()
 

@@ -1,4 +1,5 @@
 """Message ⇄ plain-array translation for the trajectory window and the motor commands (no rclpy)."""
+import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import JointState
@@ -40,14 +41,23 @@ def window_from_msg(msg):
     positions = [p.positions for p in points]
     velocities = [p.velocities for p in points]
     accelerations = [p.accelerations for p in points]
-    code, reason, order = validate(msg.joint_names, times, positions, velocities, accelerations)
+    return window_from_points(stamp_ns(msg.header.stamp), msg.joint_names, times, positions,
+                              velocities, accelerations)
+
+
+def window_from_points(start_ns, joint_names, times, positions, velocities, accelerations):
+    """``window_from_msg`` of a trajectory's fields: a row per point (sequences, or one
+    (points, joints) array per kind as ``robur_control.wire.read_trajectory`` gives them)."""
+    code, reason, order = validate(joint_names, times, positions, velocities, accelerations)
     if code is not None:
         return None, code, reason
 
     def columns(rows):
+        if isinstance(rows, np.ndarray):
+            return rows[:, order].T
         return [[row[j] for row in rows] for j in order] if rows and len(rows[0]) else None
 
-    return (Window(stamp_ns(msg.header.stamp), times, columns(positions), columns(velocities),
+    return (Window(start_ns, times, columns(positions), columns(velocities),
                    columns(accelerations)), None, None)
 
 

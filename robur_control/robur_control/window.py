@@ -172,14 +172,15 @@ def sample(waveform, start_ns, sample_period_ns, count):
     return Window(start_ns, offsets / NS, theta, theta_dot, theta_ddot)
 
 
-REJECTIONS = ('joint_names', 'empty', 'lengths', 'non_finite', 'non_monotonic', 'unreachable')
+REJECTIONS = ('joint_names', 'empty', 'lengths', 'non_finite', 'non_monotonic', 'unreachable',
+              'undecodable')
 
 
 def validate(joint_names, times, positions, velocities, accelerations):
     """Why a received trajectory is unusable; plus its joint order.
 
     joint_names: sequence of str; times: (n,) s from the header stamp; positions,
-    velocities, accelerations: one sequence per point. Returns (code, reason,
+    velocities, accelerations: one sequence per point (or an (n, joints) array). Returns (code, reason,
     order): code one of REJECTIONS and a reason string, or (None, None, order) with
     ``order[i]`` the message column of JOINTS[i].
     """
@@ -193,6 +194,9 @@ def validate(joint_names, times, positions, velocities, accelerations):
     for kind, rows, optional in (('positions', positions, False),
                                  ('velocities', velocities, False),
                                  ('accelerations', accelerations, True)):
+        if (isinstance(rows, np.ndarray) and rows.shape[1:] == (len(JOINTS),)
+                and np.isfinite(rows).all()):
+            continue        # (one array: every row passes the checks below)
         for i, row in enumerate(rows):
             if len(row) != len(JOINTS) and not (optional and len(row) == 0):
                 return 'lengths', (f'point {i} has {len(row)} {kind}, expected {len(JOINTS)}'

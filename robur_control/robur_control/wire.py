@@ -9,14 +9,18 @@ overwrites them; the bytes equal ``serialize_message`` of the message set field 
 """
 import struct
 
+import numpy as np
 from rclpy.serialization import serialize_message
 from robur_msgs.msg import MechanismState, WingState
 from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from robur_control.controller_core import MECHANISM_FIELDS
+from robur_control.window import JOINTS, wire_offsets
 
 NS = 1_000_000_000
 _STAMP = struct.Struct('<iI')       # header.stamp, right after the 4-byte encapsulation
+_U32 = struct.Struct('<I')
 _SEC, _NANOSEC = 0x5EC0ED00, 0x0DDBA11
 _MECHANISM = struct.Struct('<15d3?')     # MechanismState after its name: 15 float64, 3 bool
 
@@ -90,3 +94,120 @@ class WingStateWriter:
         _MECHANISM.pack_into(buffer, at_front, *front)
         _MECHANISM.pack_into(buffer, at_rear, *rear)
         return bytes(buffer)
+
+
+# -- /wing/trajectory ------------------------------------------------------------------------
+# A JointTrajectory's points, each with as many positions, velocities and accelerations as
+# joints and no effort (window_to_msg's), sit at offsets that follow from their count alone.
+
+def _after_strings(at, strings):
+    """The offset after a sequence<string> at the 4-aligned ``at``."""
+    at += 4
+    for s in strings:
+        at += 4 + len(s.encode()) + 1
+        at += -at % 4       # (a 4-aligned offset from the buffer's start is one from the header's)
+    return at
+
+
+def _points_layout(at, n, k):
+    """Where ``n`` points of ``k`` > 0 values each sit from the 4-aligned ``at``: (indices of the
+    3 counts and the effort count in a uint32 view, (n, 3, k) indices of the values in a float64
+    view from byte 4, uint32 indices of each time_from_start.sec, the end)."""
+    counts, efforts, values, times = [], [], [], []
+    for _ in range(n):
+        for _ in range(3):
+            counts.append(at // 4)
+            at += 4
+            at += -(at - 4) % 8
+            values.append(range((at - 4) // 8, (at - 4) // 8 + k))
+            at += 8 * k
+        efforts.append(at // 4)
+        times.append(at // 4 + 1)
+        at += 12            # effort count, then sec (int32) and nanosec (uint32)
+    return (np.array(counts), np.array(efforts), np.array(values).reshape(n, 3, k),
+            np.array(times), at)
+
+
+class TrajectoryWriter:
+    """/wing/trajectory: ``window_to_msg``'s JointTrajectory (joints ``JOINTS``) as bytes."""
+
+    def __init__(self):
+        self._layouts = {}      # point count -> (buffer, float64 view, uint32 view, layout)
+
+    def _layout(self, n):
+        k = len(JOINTS)
+        point = JointTrajectoryPoint(positions=[0.0] * k, velocities=[0.0] * k,
+                                     accelerations=[0.0] * k)
+        buffer, raw = _template(JointTrajectory(joint_names=list(JOINTS), points=[point] * n))
+        layout = _points_layout(_after_strings(20, JOINTS) + 4, n, k)   # (frame_id '': 12-20)
+        doubles = np.frombuffer(buffer, '<f8', offset=4, count=(len(buffer) - 4) // 8)
+        words = np.frombuffer(buffer, '<u4', count=len(buffer) // 4)
+        if layout[4] > len(raw) or (words[layout[0]] != k).any() or words[layout[1]].any():
+            raise RuntimeError('JointTrajectory layout: not the one rclpy writes')
+        self._layouts[n] = entry = buffer, doubles, words, layout
+        return entry
+
+    def write(self, window):
+        """The serialised ``window_to_msg(window)``."""
+        n = window.times.size
+        buffer, doubles, words, (_, _, values, times, _) = (self._layouts.get(n)
+                                                            or self._layout(n))
+        _STAMP.pack_into(buffer, 4, *divmod(window.start_ns, NS))
+        doubles[values] = np.stack((window.positions.T, window.velocities.T,
+                                    window.accelerations.T), axis=1)
+        offsets = np.array(wire_offsets(window), dtype=np.int64)
+        words[times], words[times + 1] = offsets // NS, offsets % NS
+        return bytes(buffer)
+
+
+_LAYOUTS = {}       # (offset, points, joints) -> _points_layout: one or two in a run
+
+
+def _cached_layout(at, n, k):
+    if (at, n, k) not in _LAYOUTS:
+        if len(_LAYOUTS) > 8:
+            _LAYOUTS.clear()
+        _LAYOUTS[at, n, k] = _points_layout(at, n, k)
+    return _LAYOUTS[at, n, k]
+
+
+def _string(raw, at):
+    """(the string at the 4-aligned ``at``, the 4-aligned offset after it)."""
+    (size,) = _U32.unpack_from(raw, at)
+    if size < 1 or at + 4 + size > len(raw):
+        raise ValueError('string beyond the buffer')
+    end = at + 4 + size
+    return raw[at + 4:end - 1].decode(), end + -end % 4
+
+
+def read_trajectory(raw):
+    """(start ns, joint names, times, positions, velocities, accelerations) of a serialised
+    JointTrajectory whose points carry a position, a velocity and an acceleration per joint
+    and no effort, the values as (points, joints) arrays (what ``validate`` and ``Window``
+    take); None for any other message, or bytes not plain little-endian CDR: the caller
+    deserializes those."""
+    try:
+        if raw[:2] != b'\x00\x01':
+            return None
+        sec, nanosec = _STAMP.unpack_from(raw, 4)
+        at = _string(raw, 12)[1]                                # past frame_id
+        (count,) = _U32.unpack_from(raw, at)
+        names, at = [], at + 4
+        for _ in range(min(count, len(JOINTS) + 1)):
+            name, at = _string(raw, at)
+            names.append(name)
+        (n,) = _U32.unpack_from(raw, at)
+    except (struct.error, UnicodeDecodeError, ValueError):
+        return None
+    k = len(names)
+    if count != len(JOINTS) or not 0 < n <= len(raw) // 84:   # (84: a point's least size)
+        return None
+    counts, efforts, values, times, end = _cached_layout(at + 4, n, k)
+    if end > len(raw):
+        return None
+    words = np.frombuffer(raw, '<u4', count=len(raw) // 4)
+    if (words[counts] != k).any() or words[efforts].any():
+        return None
+    doubles = np.frombuffer(raw, '<f8', offset=4, count=(len(raw) - 4) // 8)[values]
+    seconds = words[times].astype(np.int32).astype(float) + words[times + 1] * 1e-9
+    return (sec * NS + nanosec, names, seconds, doubles[:, 0], doubles[:, 1], doubles[:, 2])

@@ -485,10 +485,26 @@ def test_undecodable_joint_state_bytes_are_rejected_and_counted(ros_context):
         controller.destroy_node()
 
 
-def lockstep_commands(ros_context, feed, ticks=400):
-    """The commands (stamp, positions, velocities) a controller sends in a lockstep loop without DDS on the stub
-    plant, each joint state handed over by ``feed(controller, JointState)``: drives armed at
-    tick 10, a trajectory at tick 20."""
+def test_undecodable_trajectory_bytes_are_rejected_and_counted(ros_context):
+    controller = ControllerNode(context=ros_context, parameter_overrides=params())
+    good = serialize_message(one_window_msg(0))
+    try:
+        for n, raw in enumerate((b'', b'\xff' * 40, good[:100], b'\x00\x00' + good[2:]), 1):
+            controller._on_trajectory_raw(raw)
+            assert controller.counters['rejected_undecodable'] == n
+        assert controller.tracker.window is None
+        controller._on_trajectory_raw(good)
+        assert controller.tracker.window is not None
+        assert sum(v for k, v in controller.counters.items() if k.startswith('rejected')) == 4
+    finally:
+        controller.destroy_node()
+
+
+def lockstep_commands(ros_context, feed, deliver, ticks=400):
+    """The commands (stamp, positions, velocities) a controller sends in a lockstep loop
+    without DDS on the stub plant, each joint state handed over by ``feed(controller,
+    JointState)``: drives armed at tick 10, a trajectory at tick 20 (``deliver(controller,
+    JointTrajectory)``) and another at tick 250."""
     plant = StubPlantNode(start=START, context=ros_context)
     controller = ControllerNode(context=ros_context, parameter_overrides=params(
         start_blend_time=0.1, trajectory_timeout=5.0))
@@ -502,8 +518,9 @@ def lockstep_commands(ros_context, feed, ticks=400):
                              velocity=velocity + [0.0, 0.0])
             msg.header.stamp = Time(nanoseconds=plant.t_ns).to_msg()
             controller.drives_armed = k >= 10
-            if k == 20:
-                controller._on_trajectory(one_window_msg(plant.t_ns, seconds=0.5))
+            if k in (20, 250):
+                deliver(controller, one_window_msg(plant.t_ns, seconds=0.5,
+                                                   amplitude=0.3 if k == 20 else 0.25))
             count = len(sent)
             feed(controller, msg)
             assert len(sent) == count + 1
@@ -518,12 +535,26 @@ def lockstep_commands(ros_context, feed, ticks=400):
         plant.destroy_node()
 
 
-def test_commands_are_the_same_from_the_raw_read_and_the_ordinary_one(ros_context):
-    raw = lockstep_commands(ros_context, lambda c, m: c._on_joint_states_raw(serialize_message(m)))
+def test_commands_are_the_same_from_the_raw_reads_and_the_ordinary_ones(ros_context):
+    def raw_window(controller, msg):
+        controller._on_trajectory_raw(serialize_message(msg))
+
+    def message_window(controller, msg):
+        controller._on_trajectory(*window_from_msg(msg))
+
+    def other_layout(controller, msg):      # (efforts: read by rclpy, not robur_control.wire)
+        for point in msg.points:
+            point.effort = [0.0, 0.0]
+        controller._on_trajectory_raw(serialize_message(msg))
+
+    raw = lockstep_commands(ros_context, lambda c, m: c._on_joint_states_raw(serialize_message(m)),
+                            raw_window)
     both_endian = lockstep_commands(ros_context,
-                                    lambda c, m: c._on_joint_states_raw(big_endian(m)))
+                                    lambda c, m: c._on_joint_states_raw(big_endian(m)),
+                                    other_layout)
     message = lockstep_commands(ros_context,
-                                lambda c, m: c._on_joint_states(JointStateFields.of(m)))
+                                lambda c, m: c._on_joint_states(JointStateFields.of(m)),
+                                message_window)
     assert raw == message and both_endian == message
     assert len(set(raw)) == len(raw)      # (distinct commands: the loop moves)
 
