@@ -5,7 +5,9 @@ checks its value) and serialised by rclpy costs several times what packing the n
 the bytes of a template does. Each writer serialises its message once with distinct sentinel
 values (rclpy's own layout: little-endian CDR), finds where the numbers sit, and then only
 overwrites them; the bytes equal ``serialize_message`` of the message set field by field
-(test_wire.py), up to the padding bytes, which CDR leaves unspecified.
+(test_wire.py), up to the padding bytes, which CDR leaves unspecified, and without the bytes
+``serialize_message`` leaves past the end (a DDS reader gets the message's own size: a bag
+reader, rosbags, refuses more than 3 bytes after it).
 """
 import struct
 
@@ -30,12 +32,19 @@ def _sentinels(first, count):
 
 
 def _template(msg):
-    """(bytearray of ``msg`` serialised with the sentinel stamp, its bytes)."""
+    """``msg`` serialised with the sentinel stamp (bytes; cut to size with ``_cut``)."""
     msg.header.stamp.sec, msg.header.stamp.nanosec = _SEC, _NANOSEC
     raw = serialize_message(msg)
     if raw[:2] != b'\x00\x01' or raw[4:12] != _STAMP.pack(_SEC, _NANOSEC):
         raise RuntimeError('expected little-endian CDR from rclpy, the stamp first')
-    return bytearray(raw), raw
+    return raw
+
+
+def _cut(raw, end):
+    """The template's buffer, its ``end`` bytes only."""
+    if end > len(raw):
+        raise RuntimeError('message template: shorter than its layout')
+    return bytearray(raw[:end])
 
 
 def _offset(raw, packed):
@@ -53,10 +62,10 @@ class CommandWriter:
         n = len(names)
         self._values = struct.Struct(f'<{n}d')
         position, velocity = _sentinels(1.0e9, n), _sentinels(2.0e9, n)
-        self._buffer, raw = _template(JointState(name=list(names), position=position,
-                                                 velocity=velocity))
+        raw = _template(JointState(name=list(names), position=position, velocity=velocity))
         self._position = _offset(raw, self._values.pack(*position))
         self._velocity = _offset(raw, self._values.pack(*velocity))
+        self._buffer = _cut(raw, self._velocity + 8 * n + 4)     # (+ the effort count, 0)
 
     def write(self, t_ns, positions, velocities):
         """The serialised JointState stamped ``t_ns``."""
@@ -82,8 +91,9 @@ class WingStateWriter:
             for field, value in zip(MECHANISM_FIELDS, row):
                 setattr(m, field, value)
             mechanisms.append(m)
-        buffer, raw = _template(WingState(mode=mode, front=mechanisms[0], rear=mechanisms[1]))
-        layout = buffer, *(_offset(raw, _MECHANISM.pack(*row)) for row in rows)
+        raw = _template(WingState(mode=mode, front=mechanisms[0], rear=mechanisms[1]))
+        at_front, at_rear = (_offset(raw, _MECHANISM.pack(*row)) for row in rows)
+        layout = _cut(raw, at_rear + _MECHANISM.size), at_front, at_rear
         self._modes[mode] = layout
         return layout
 
@@ -138,11 +148,12 @@ class TrajectoryWriter:
         k = len(JOINTS)
         point = JointTrajectoryPoint(positions=[0.0] * k, velocities=[0.0] * k,
                                      accelerations=[0.0] * k)
-        buffer, raw = _template(JointTrajectory(joint_names=list(JOINTS), points=[point] * n))
+        raw = _template(JointTrajectory(joint_names=list(JOINTS), points=[point] * n))
         layout = _points_layout(_after_strings(20, JOINTS) + 4, n, k)   # (frame_id '': 12-20)
+        buffer = _cut(raw, layout[4])
         doubles = np.frombuffer(buffer, '<f8', offset=4, count=(len(buffer) - 4) // 8)
         words = np.frombuffer(buffer, '<u4', count=len(buffer) // 4)
-        if layout[4] > len(raw) or (words[layout[0]] != k).any() or words[layout[1]].any():
+        if (words[layout[0]] != k).any() or words[layout[1]].any():
             raise RuntimeError('JointTrajectory layout: not the one rclpy writes')
         self._layouts[n] = entry = buffer, doubles, words, layout
         return entry

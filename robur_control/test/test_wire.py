@@ -3,6 +3,7 @@ import math
 import random
 
 import numpy as np
+import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from robur_msgs.msg import WingState
 from sensor_msgs.msg import JointState
@@ -16,6 +17,12 @@ from robur_control.wire import CommandWriter, TrajectoryWriter, WingStateWriter,
 
 def bits(values):
     return [float(v).hex() for v in values]       # (NaN, -0.0 compared too)
+
+
+def assert_whole(raw, msg_type):
+    """No byte past the message (a bag reader refuses them): one less does not read."""
+    with pytest.raises(RuntimeError):
+        deserialize_message(raw[:-1], msg_type)
 
 
 def number(rng):
@@ -33,7 +40,7 @@ def test_commands_read_back_as_the_joint_state_written():
         assert msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec == t_ns
         assert msg.header.frame_id == '' and msg.name == list(MOTORS) and len(msg.effort) == 0
         assert bits(msg.position) == bits(positions) and bits(msg.velocity) == bits(velocities)
-        assert len(raw) == len(serialize_message(msg))
+        assert_whole(raw, JointState)
 
 
 def test_wing_states_read_back_field_by_field_in_every_mode():
@@ -51,7 +58,7 @@ def test_wing_states_read_back_field_by_field_in_every_mode():
         for state, row in zip((msg.front, msg.rear), rows):
             got = [getattr(state, name) for name in MECHANISM_FIELDS]
             assert bits(got[:15]) == bits(row[:15]) and got[15:] == row[15:]
-        assert len(raw) == len(serialize_message(msg))
+        assert_whole(raw, WingState)
 
 
 def random_window(rng):
@@ -66,7 +73,9 @@ def test_trajectories_written_read_back_as_window_to_msg_gives_them():
     writer = TrajectoryWriter()
     for _ in range(100):
         window = random_window(rng)
-        got = deserialize_message(writer.write(window), JointTrajectory)
+        raw = writer.write(window)
+        assert_whole(raw, JointTrajectory)
+        got = deserialize_message(raw, JointTrajectory)
         want = window_to_msg(window)
         assert got.header == want.header and got.joint_names == want.joint_names
         assert [p.time_from_start for p in got.points] == [p.time_from_start for p in want.points]
