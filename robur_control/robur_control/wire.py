@@ -211,7 +211,7 @@ def read_trajectory(raw):
     except (struct.error, UnicodeDecodeError, ValueError):
         return None
     k = len(names)
-    if count != len(JOINTS) or not 0 < n <= len(raw) // 84:   # (84: a point's least size)
+    if count != len(JOINTS) or not 0 < n <= len(raw) // 72:   # (72: a point's least size)
         return None
     counts, efforts, values, times, end = _cached_layout(at + 4, n, k)
     if end > len(raw):

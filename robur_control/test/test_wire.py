@@ -62,7 +62,7 @@ def test_wing_states_read_back_field_by_field_in_every_mode():
 
 
 def random_window(rng):
-    n = rng.randrange(2, 40)
+    n = rng.randrange(2, 120)
     times = np.cumsum([rng.uniform(1e-4, 0.01) for _ in range(n)]) - 1e-4
     values = [[[number(rng) for _ in range(n)] for _ in JOINTS] for _ in range(3)]
     return Window(rng.randrange(0, 2 ** 31 * 10 ** 9), times, *values)
@@ -86,9 +86,13 @@ def test_trajectories_written_read_back_as_window_to_msg_gives_them():
 
 def test_trajectories_read_from_the_bytes_as_from_the_message():
     rng = random.Random(8)
-    for _ in range(100):
-        msg = window_to_msg(random_window(rng))
-        start_ns, names, times, *rows = read_trajectory(serialize_message(msg))
+    writer = TrajectoryWriter()
+    for k in range(100):
+        window = random_window(rng)
+        msg = window_to_msg(window)
+        # (rclpy's bytes, or a message's own size, as a DDS reader gets it)
+        raw = serialize_message(msg) if k % 2 else writer.write(window)
+        start_ns, names, times, *rows = read_trajectory(raw)
         assert start_ns == stamp_ns(msg.header.stamp) and names == msg.joint_names
         assert bits(times) == bits(wire_time(p.time_from_start.sec, p.time_from_start.nanosec)
                                    for p in msg.points)
