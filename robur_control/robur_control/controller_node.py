@@ -12,7 +12,9 @@ every drive reports ``armed`` the laws follow the measurement); publishes ``/mot
 motor_1..4, position rad, velocity rad/s, stamped with the tick), ``/wing/state``
 (robur_msgs/WingState) and ``/diagnostics`` (status ``controller``, key ``state``:
 waiting_for_joint_states | waiting_for_trajectory | ready (a trajectory is in force,
-drives not armed: arm now) | tracking | resting, plus counters).
+drives not armed: arm now) | tracking | resting, plus counters). /joint_states and
+/wing/trajectory are read from their bytes, /motor_commands and /wing/state written as bytes
+(``robur_cdr``, ``robur_control.wire``; doc/design.md says why).
 
 Ticks are on the ``control_period`` grid of the node clock. With
 ``use_sim_time`` the node runs in lockstep (doc/design.md): the tick for t_k runs

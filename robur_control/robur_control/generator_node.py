@@ -8,7 +8,8 @@ degrees where the name ends in ``_deg``; everything inside is radians.
 Topics: publishes ``/wing/trajectory`` (trajectory_msgs/JointTrajectory; header
 stamp = window start on the ``control_period`` grid, ≥ 1 beat, refreshed at
 ``refresh_rate`` on the node clock, and on the wall clock at 1 Hz while no window went
-out), ``/diagnostics`` (every second of the node clock). Under sim time nothing is
+out; written as bytes, ``robur_control.wire``), ``/diagnostics`` (every second of the node
+clock). Under sim time nothing is
 published on the wall clock: a lockstep run is the same run however loaded the machine. Service ``~/set_flight_regime`` (robur_msgs/srv/SetFlightRegime).
 A ``flight_speed`` > 0 selects the Table 1 preset, the level-flight trim of its band
 (``robur_kinematics.table1.preset``; refused with the reason where there is none), which
