@@ -1,13 +1,15 @@
-"""The controller's 1 kHz messages written straight as CDR bytes (``Publisher.publish`` sends them).
+"""The lockstep path's messages as CDR bytes: /motor_commands, /wing/state and /wing/trajectory.
 
-A /motor_commands JointState or a /wing/state WingState filled field by field (each setter
-checks its value) and serialised by rclpy costs several times what packing the numbers into
-the bytes of a template does. Each writer serialises its message once with distinct sentinel
-values (rclpy's own layout: little-endian CDR), finds where the numbers sit, and then only
-overwrites them; the bytes equal ``serialize_message`` of the message set field by field
-(test_wire.py), up to the padding bytes, which CDR leaves unspecified, and without the bytes
-``serialize_message`` leaves past the end (a DDS reader gets the message's own size: a bag
-reader, rosbags, refuses more than 3 bytes after it).
+A message filled field by field (each setter checks its value) and serialised by rclpy costs
+several times what packing the numbers into the bytes of a template does, and reading a
+trajectory with numpy a small part of deserialising it (doc/design.md). Each writer serialises
+its message once with distinct sentinel values (rclpy's own layout: little-endian CDR), finds
+where the numbers sit (a trajectory's points: from their count, checked against the template),
+and then only overwrites them; the bytes equal ``serialize_message`` of the message set field
+by field (test_wire.py), up to the padding bytes, which CDR leaves unspecified, and without the
+bytes ``serialize_message`` leaves past the end (a DDS reader gets the message's own size: a bag
+reader, rosbags, refuses more than 3 bytes after it). ``Publisher.publish`` sends bytes as they
+are; a raw subscription hands them to ``read_trajectory``.
 """
 import struct
 
@@ -18,9 +20,8 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from robur_control.controller_core import MECHANISM_FIELDS
-from robur_control.window import JOINTS, wire_offsets
+from robur_control.window import JOINTS, NS, wire_offsets
 
-NS = 1_000_000_000
 _STAMP = struct.Struct('<iI')       # header.stamp, right after the 4-byte encapsulation
 _U32 = struct.Struct('<I')
 _SEC, _NANOSEC = 0x5EC0ED00, 0x0DDBA11
