@@ -15,8 +15,12 @@ same run (a shared 2-core machine makes absolute numbers soft):
 - the closed loop with robur_control's generator and controller, when importable, in
   steady flight (from the end of the start blend), beside its message skeleton
   (``skeleton_rate``: the floor of the middleware) and the skeleton with the field traffic
-  of Python nodes, the ceiling of any Python implementation of this graph (target: the
-  closed loop at ≥ 0.8 of it). The closed loop and the ceiling run ``ROUNDS`` times each,
+  of Python nodes on rclpy's message objects, the ceiling the target is set against (the
+  closed loop at ≥ 0.8 of it). The real controller and generator move their busy messages as
+  bytes instead (``robur_control.wire``), cheaper than that skeleton's message objects, so a
+  third skeleton moves the same fields through the same byte-level I/O: the loop's ratio to
+  it is what the computation alone costs (a reference, not the target). The closed loop and
+  the skeletons run ``ROUNDS`` times each,
   interleaved, and the best of each is compared (a loaded machine slows single runs by up
   to 2×; the spread is printed), also as process CPU time per tick. Then where the closed
   loop's wall time per tick goes, component by component (each node's callbacks and
@@ -257,7 +261,7 @@ def closed_loop(acc=None, wall_time=LOOP_WALL):
     return ticks * 1e6 / wall if ticks else None, note, wall, ticks, cpu
 
 
-def skeleton_rate(fields=False):
+def skeleton_rate(fields=False, wire=False):
     """The closed loop's traffic with no computation: the floor of rclpy + Fast DDS here.
 
     Three nodes on one EventsExecutor exchange what the real ones do per 1 kHz tick: the
@@ -270,11 +274,20 @@ def skeleton_rate(fields=False):
     positions and speeds, the outgoing arrays, the 34 /wing/state fields, the window built
     by ``window_to_msg`` and read back by ``window_from_msg``). Ticks per wall second / 1000
     is the real-time factor any Python implementation of this node graph is held under.
+    ``wire`` (with the field traffic) moves the same values through the nodes' own byte-level
+    I/O instead of message objects, as the real nodes do: raw subscriptions read by
+    ``robur_cdr`` and ``robur_control.wire``, /motor_commands, /wing/state and the window
+    written by ``robur_control.wire`` (hw_sim still publishes message objects): the floor of
+    this implementation's traffic, against which the loop's ratio is its computation alone.
     Returns it and the process CPU µs per tick.
     """
     import numpy as np
     from rclpy.parameter import Parameter
-    from robur_control.messages import motor_command, window_from_msg, window_to_msg
+    from robur_cdr.joint_state import UsualReader, read_joint_state
+    from robur_control.messages import (motor_command, window_from_msg, window_from_points,
+                                        window_to_msg)
+    from robur_control.wire import (CommandWriter, TrajectoryWriter, WingStateWriter,
+                                    read_trajectory)
     from robur_control.node_clock import NodeClockPeriodic, on_every_clock_update
     from robur_control.window import Window
     from robur_msgs.msg import DrivesStatus, DriveStatus, MechanismState, WingState
@@ -332,13 +345,34 @@ def skeleton_rate(fields=False):
         pubs['command'].publish(motor_command(ns, u, w))
         pubs['wing'].publish(wing)
 
-    sim.create_subscription(JointState, '/motor_commands', advance, 10)
-    ctl.create_subscription(JointState, '/joint_states', control, 10)
-    ctl.create_subscription(JointTrajectory, '/wing/trajectory',
-                            window_from_msg if fields else (lambda _: None), 10)
+    if wire:
+        command_writer, state_writer, window_writer = (CommandWriter(MOTORS), WingStateWriter(),
+                                                       TrajectoryWriter())
+        joint_reader, motor_names = UsualReader(list(joints.name)), list(MOTORS)
+        row = mechanism + (1.0, False, False, False)
+
+        def control_raw(raw):
+            f = joint_reader.read(raw)
+            u, w = f.position[:4], f.velocity[:4]
+            pubs['command'].publish(command_writer.write(f.stamp_ns, u, w))
+            pubs['wing'].publish(state_writer.write(f.stamp_ns, 'redundant', row, row))
+
+        sim.create_subscription(JointState, '/motor_commands',
+                                lambda raw: advance(read_joint_state(raw, motor_names)), 10,
+                                raw=True)
+        ctl.create_subscription(JointState, '/joint_states', control_raw, 10, raw=True)
+        ctl.create_subscription(JointTrajectory, '/wing/trajectory',
+                                lambda raw: window_from_points(*read_trajectory(raw)), 10,
+                                raw=True)
+    else:
+        sim.create_subscription(JointState, '/motor_commands', advance, 10)
+        ctl.create_subscription(JointState, '/joint_states', control, 10)
+        ctl.create_subscription(JointTrajectory, '/wing/trajectory',
+                                window_from_msg if fields else (lambda _: None), 10)
     ctl.create_subscription(DrivesStatus, '/drives/status', lambda _: None, 10)
     # The nodes' own clock machinery (kept alive by this name until the run ends).
     clock_hooks = [NodeClockPeriodic(gen, 0.05, lambda: pubs['window'].publish(
+                       window_writer.write(plan) if wire else
                        window_to_msg(plan) if fields else window), True),
                    on_every_clock_update(ctl, lambda: ctl.get_clock().now())]
     for n in (sim, ctl, gen):
@@ -381,15 +415,17 @@ def main():
     floor = kinematics_floor(PLANT_SECONDS)
     lock, timeouts = lockstep_rate()
     ping = pingpong_rate()
-    rounds = {'loop': [], 'skeleton': [], 'traffic': []}
-    for _ in range(ROUNDS):   # interleaved: a change of load falls on all three alike
+    rounds = {'loop': [], 'skeleton': [], 'traffic': [], 'wire': []}
+    for _ in range(ROUNDS):   # interleaved: a change of load falls on all four alike
         loop, note, _, _, cpu = closed_loop()
         rounds['loop'].append((loop or 0.0, cpu))
         rounds['skeleton'].append(skeleton_rate())
         rounds['traffic'].append(skeleton_rate(fields=True))
+        rounds['wire'].append(skeleton_rate(fields=True, wire=True))
     best = {k: max(r for r, _ in v) for k, v in rounds.items()}
     cpu = {k: min(c for _, c in v) for k, v in rounds.items()}
-    loop, skeleton, traffic = best['loop'] or None, best['skeleton'], best['traffic']
+    loop, skeleton, traffic, wire = (best['loop'] or None, best['skeleton'], best['traffic'],
+                                     best['wire'])
     spread = ', '.join(f'{k} {min(r for r, _ in v):.2f}-{max(r for r, _ in v):.2f}x'
                        for k, v in rounds.items())
     per_step = 1e6 / (plant * 10000)
@@ -415,6 +451,13 @@ def main():
         ('closed loop process CPU µs per tick (least of the rounds)', f'{cpu["loop"]:.0f}',
          'skeleton + the field traffic of Python nodes', f'{cpu["traffic"]:.0f}',
          f'{cpu["traffic"] / cpu["loop"]:.2f}' if loop else '', '(reference)'),
+        (f'closed loop generator+controller+hw_sim RTF (steady flight, best of {ROUNDS})',
+         f'{loop:.2f}x' if loop else 'n/a', 'skeleton + the same fields through the nodes\' '
+         'byte-level I/O', f'{wire:.2f}x', f'{loop / wire:.2f}' if loop else '',
+         '(reference: the computation alone)'),
+        ('closed loop process CPU µs per tick (least of the rounds)', f'{cpu["loop"]:.0f}',
+         'skeleton + the same fields through the nodes\' byte-level I/O', f'{cpu["wire"]:.0f}',
+         f'{cpu["wire"] / cpu["loop"]:.2f}' if loop else '', '(reference)'),
         ('closed loop run (last round)', note, '', '', '', ''),
         ('RTF spread over the rounds', spread, '', '', '', ''),
     ]
