@@ -7,7 +7,9 @@ field's setter checks) costs about 11 µs, reading the five fields with ``struct
 third of that. Both nodes read here, so neither depends on the other. Little-endian plain CDR, as the ROS 2 middlewares
 write it: a 4-byte encapsulation header, then each value aligned to its size from the end of
 that header. Anything else (big-endian, a truncated or inconsistent buffer) gives None, and
-the caller deserializes the message the ordinary way.
+the caller deserializes the message the ordinary way. ``JointStateReader`` is the same
+reader with a fast path for the one layout a publisher sends every tick (its bytes matched
+against a template, the doubles unpacked with one precompiled ``struct``).
 """
 import struct
 from typing import NamedTuple
@@ -85,6 +87,75 @@ def read_joint_state(raw, usual_names):
     if off > len(raw):
         return None
     return JointStateFields(sec * NS + nanosec, names, *values)
+
+
+class JointStateReader:
+    """``read_joint_state(raw, usual_names)``, the same result for every input, faster for the
+    usual layout: an empty frame_id, ``usual_names``, and value counts among ``counts``
+    ((position, velocity, effort) per layout; default n, n and 0 or n, with n names).
+
+    Each layout is a template: its length, its bytes that never vary (the encapsulation's
+    first two, the frame_id, the names, the counts), read by one precompiled ``struct``, and
+    one more for the stamp and the doubles; both skip the padding, as the reader does, and
+    what follows the last value. A buffer of a template's length (up to 7 bytes more) whose
+    fixed bytes match is read by that struct; any other goes to ``read_joint_state``.
+    """
+
+    def __init__(self, usual_names, counts=None):
+        self.usual_names = usual_names
+        n = len(usual_names)
+        self._layouts = {}
+        for layout in counts or ((n, n, 0), (n, n, n)):
+            size, template = _template(usual_names, layout)
+            for extra in range(8):      # (serializers pad the end, up to an 8-byte multiple)
+                self._layouts.setdefault(size + extra, []).append(template)
+
+    def __call__(self, raw):
+        for fixed_unpack, fixed, values_unpack, a, b in self._layouts.get(len(raw), ()):
+            if fixed_unpack(raw) == fixed:
+                v = values_unpack(raw)
+                return JointStateFields(v[0] * NS + v[1], self.usual_names, v[2:a], v[a:b],
+                                        v[b:])
+        return read_joint_state(raw, self.usual_names)
+
+
+def _template(names, counts):
+    """(length, (unpack of the fixed bytes, their values, unpack of the stamp and doubles,
+    end index of the positions, of the velocities)) of the CDR bytes of a JointState with an
+    empty frame_id, ``names`` and ``counts`` (position, velocity, effort) doubles."""
+    segments = [('fixed', _CDR_LE), ('skip', 2), ('values', 'iI', 8),
+                ('fixed', _U32.pack(1) + b'\x00')]       # frame_id '': length 1, terminator
+    off = 17
+
+    def pad(size):
+        n = -(off - 4) % size
+        if n:
+            segments.append(('skip', n))
+        return off + n
+
+    off = pad(4)
+    segments.append(('fixed', _encoded_names(names)))     # (4-aligned at its end)
+    off += len(segments[-1][1])
+    for count in counts:
+        off = pad(4)
+        segments.append(('fixed', _U32.pack(count)))
+        off += 4
+        if count:
+            off = pad(8)
+            segments.append(('values', f'{count}d', 8 * count))
+            off += 8 * count
+    fixed_format, values_format, fixed = '<', '<', []
+    for kind, *what in segments:
+        size = len(what[0]) if kind == 'fixed' else what[-1]
+        if kind == 'fixed':
+            fixed_format += f'{size}s'
+            fixed.append(what[0])
+        else:
+            fixed_format += f'{size}x'
+        values_format += what[0] if kind == 'values' else f'{size}x'
+    a = 2 + counts[0]
+    return off, (struct.Struct(fixed_format).unpack_from, tuple(fixed),
+                 struct.Struct(values_format).unpack_from, a, a + counts[1])
 
 
 def _align(off, size):

@@ -5,7 +5,7 @@ import random
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
-from robur_cdr.joint_state import JointStateFields, read_joint_state
+from robur_cdr.joint_state import JointStateFields, JointStateReader, read_joint_state
 
 USUAL = ['motor_1', 'motor_2', 'motor_3', 'motor_4']
 
@@ -102,3 +102,62 @@ def test_the_usual_reader_ignores_the_padding_bytes(monkeypatch):
     raw[21] ^= 1                                # a name's count: not the usual layout
     monkeypatch.undo()
     assert joint_state.UsualReader(names).read(bytes(raw)) is None
+
+def usual_message(rng):
+    """A command as the controller sends it (empty frame_id, the usual names, 4 positions and
+    speeds, 0 or 4 efforts), now and then with one field off that layout."""
+    msg = JointState(name=list(USUAL))
+    msg.header.stamp.sec = rng.randrange(-2 ** 31, 2 ** 31)
+    msg.header.stamp.nanosec = rng.randrange(0, 2 ** 32)
+    values = [rng.choice((rng.uniform(-10, 10), math.nan, -math.inf, -0.0, 1e308, 5e-324))
+              for _ in range(12)]
+    msg.position, msg.velocity = values[:4], values[4:8]
+    msg.effort = values[8:] if rng.random() < 0.5 else []
+    odd = rng.randrange(8)
+    if odd == 0:
+        msg.header.frame_id = rng.choice(('a', 'base'))
+    elif odd == 1:
+        msg.name = USUAL[:3] + [rng.choice(('motor_5', 'motor_10', 'motor_'))]
+    elif odd == 2:
+        setattr(msg, rng.choice(('position', 'velocity', 'effort')), values[:rng.randrange(6)])
+    return msg
+
+
+def test_the_template_reader_equals_the_reader_on_every_input():
+    """``JointStateReader``: the fields ``read_joint_state`` gives (or None), for the usual
+    layout, others, and the usual bytes truncated, extended, or with one byte changed."""
+    rng = random.Random(5)
+    reader = JointStateReader(USUAL)
+    fast = 0
+    for i in range(300):
+        raw = serialize_message(usual_message(rng) if i % 3 else random_message(rng))
+        variants = [raw, raw + bytes(rng.randrange(1, 12)), raw[:rng.randrange(len(raw))]]
+        for _ in range(8):
+            k = rng.randrange(len(raw))
+            variants.append(raw[:k] + bytes([rng.randrange(256)]) + raw[k + 1:])
+        for data in variants:
+            got, want = reader(data), read_joint_state(data, USUAL)
+            assert (got is None) == (want is None)
+            if got is not None:
+                assert key(got) == key(want) and (got.name is USUAL) == (want.name is USUAL)
+                assert all(type(getattr(got, f)) is tuple for f in ('position', 'velocity',
+                                                                     'effort'))
+        fast += templated(reader, raw)
+    assert fast > 100       # (the usual layouts, 5 in 8 of the 200 commands, through a template)
+
+
+def templated(reader, raw):
+    """Whether ``reader`` reads ``raw`` through one of its templates."""
+    return any(fixed_unpack(raw) == fixed for fixed_unpack, fixed, *_ in
+               reader._layouts.get(len(raw), ()))
+
+
+def test_the_templates_are_the_layouts_a_serializer_writes():
+    """Every usual layout's bytes are read by its template (not by the fallback)."""
+    reader = JointStateReader(USUAL)
+    for effort in ([], [1.0, 2.0, 3.0, 4.0]):
+        msg = JointState(name=list(USUAL), position=[0.5] * 4, velocity=[-1.5] * 4,
+                         effort=effort)
+        raw = serialize_message(msg)
+        assert templated(reader, raw)
+        assert reader(raw) == (0, USUAL, (0.5,) * 4, (-1.5,) * 4, tuple(effort))
