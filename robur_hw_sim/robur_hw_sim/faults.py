@@ -10,6 +10,7 @@ import enum
 import math
 from dataclasses import dataclass
 
+from robur_hw_sim import supervision
 from robur_hw_sim.drive import ACTIVE, HOLD, OFF
 from robur_hw_sim.kernel import ENC, LIMITED, MODE, T_CMD, U_CMD, U_HOLD, W_CMD, W_EST
 
@@ -75,6 +76,7 @@ class Supervisor:
         # |u̇| a command may ask of each drive (``out_of_range``)
         self._speed_bounds = [d.max_speed * (1.0 + self.params.speed_margin)
                               for d in plant.drives]
+        self._bounds = tuple(self._speed_bounds)     # (the compiled screen's argument)
 
     # -- commands and arming -----------------------------------------------------
 
@@ -84,6 +86,26 @@ class Supervisor:
         if self.armed:
             for drive, (u, w, tau) in zip(self.plant.drives, setpoints):
                 drive.command(u, w, t, tau)
+
+    def screen(self, values, t):
+        """``parse_setpoints`` and ``out_of_range`` at once, compiled, for a command in motor
+        order, flat: ``values`` = (u × 4, u̇ × 4, then τ × 4 or none). ``supervision.NON_FINITE``
+        (a value is not finite), ``supervision.ACCEPTED``, or the index of the first motor out
+        of range (``out_of_range`` names why); None where it does not apply (a plant not
+        live, no numba): the caller then takes the Python path."""
+        if not self.plant.live or supervision.screen is None:
+            return None
+        return supervision.screen(self.plant.kernel_state()[1], values, t, self._bounds,
+                                  self.params.following_error)
+
+    def command_values(self, values, t):
+        """``command`` of the flat ``values`` of ``screen`` (τ 0 without efforts)."""
+        if self.armed and not (self.plant.live and supervision.latch is not None):
+            self.command(setpoints_of(values), t)
+            return
+        self.last_command = t
+        if self.armed:
+            supervision.latch(self.plant.kernel_state()[1], values, t)
 
     def out_of_range(self, setpoints, t):
         """Why setpoints [(u, u̇, τ)] × 4 at time t are out of range: (motor index, reason) or None.
@@ -205,9 +227,12 @@ class Supervisor:
             for k in range(4):
                 if self.faults[k] != Fault.UNDER_VOLTAGE:
                     self._trip(k, Fault.UNDER_VOLTAGE)
-        rows, temperature = plant.supervision_state()
         trip, bound, slow = plant.params.thermal.trip, p.following_error, p.stuck_speed
         limited_since, lagging_since = self._limited_since, self._lagging_since
+        if limited_since == _UNTIMED and lagging_since == _UNTIMED \
+                and self._quiet(t, trip, bound, slow, p.encoder_missed):
+            return      # (the usual tick: no condition holds, none was holding)
+        rows, temperature = plant.supervision_state()
         for k, drive in enumerate(plant.drives):
             row = rows[k]
             mode = row[MODE]
@@ -234,6 +259,19 @@ class Supervisor:
                 self._trip(k, Fault.STUCK)
             rows, temperature = plant.supervision_state()   # a trip changed the drives' modes
 
+    def _quiet(self, t, trip, bound, slow, missed):
+        """True if the trip checks have nothing to do at t (``supervision.quiet`` on a live
+        plant, no encoder ``missed`` samples in a row); False: the checks run."""
+        plant = self.plant
+        if not plant.live or supervision.quiet is None:
+            return False
+        d0, d1, d2, d3 = plant.drives
+        if d0.missed >= missed or d1.missed >= missed or d2.missed >= missed \
+                or d3.missed >= missed:
+            return False
+        s, ds = plant.kernel_state()
+        return supervision.quiet(ds, s, t, trip, bound, slow)
+
     @staticmethod
     def _held(since, k, condition, t, duration):
         """True once ``condition`` has held continuously for ``duration`` (s)."""
@@ -243,6 +281,14 @@ class Supervisor:
         if since[k] is None:
             since[k] = t
         return t - since[k] >= duration
+
+
+_UNTIMED = [None] * 4     # ``_limited_since``, ``_lagging_since``: no condition holding
+
+
+def setpoints_of(values):
+    """[(u, u̇, τ)] × 4 of the flat ``values`` of ``Supervisor.screen``."""
+    return list(zip(values[:4], values[4:8], values[8:] or (0.0,) * 4))
 
 
 def _target(row, t):

@@ -51,20 +51,22 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
-from robur_cdr.joint_state import JointStateFields, read_joint_state
+from robur_cdr.joint_state import JointStateFields, JointStateReader
 from robur_hw_sim import jit
 from robur_hw_sim.command_source import PublisherTap, SourceLock
 from robur_hw_sim.aero import WingAero, regime_pitch
 from robur_hw_sim.config import (GROUPS, TOP, StartupError,  # noqa: F401 (StartupError: API)
                                  _group_parameters, build_models)
-from robur_hw_sim.faults import Fault, Injection, Supervisor
+from robur_hw_sim.faults import Fault, Injection, Supervisor, setpoints_of
 from robur_hw_sim.launch import Launch
 from robur_hw_sim.plant import Plant
-from robur_hw_sim.readout import (DRIVE_FIELDS, JOINTS, MOTORS, drive_status, joint_sample,
+from robur_hw_sim.readout import (JOINTS, MOTORS, drive_status, joint_sample,
                                   parse_setpoints)
+from robur_hw_sim.supervision import ACCEPTED, NON_FINITE
 
 NS = 1_000_000_000
 _MOTOR_NAMES = list(MOTORS)     # (a list: parse_setpoints' index-order fast path compares one)
+_read_command = JointStateReader(_MOTOR_NAMES)   # (names: _MOTOR_NAMES itself, when usual)
 TELEMETRY_DEPTH = 1000  # samples of history on the 1 kHz telemetry writers (1 s)
 
 
@@ -198,9 +200,20 @@ class HwSimNode(Node):
         """Setpoints [(u, u̇, τ)] × 4 from a command (``JointStateFields``), or None (rejected)."""
         return parse_setpoints(self.plant, msg.name, msg.position, msg.velocity, msg.effort)
 
+    def _screen(self, msg):
+        """(the command's values, flat, and ``Supervisor.screen``'s verdict on them) for the
+        usual command, the four motors in order with 4 positions, 4 speeds, 0 or 4 efforts;
+        (None, None) for any other, or where the screen does not apply (``_parse`` then)."""
+        position, velocity, effort = msg.position, msg.velocity, msg.effort
+        if msg.name is not _MOTOR_NAMES or len(position) != 4 or len(velocity) != 4 \
+                or len(effort) not in (0, 4):
+            return None, None
+        values = position + velocity + effort
+        return values, self.supervisor.screen(values, self.plant.t)
+
     def _on_command_raw(self, raw):
         for data, gid in self.tap.take(raw):
-            msg = read_joint_state(data, _MOTOR_NAMES)
+            msg = _read_command(data)
             if msg is None:     # (not plain little-endian CDR: the ordinary way)
                 msg = JointStateFields.of(deserialize_message(data, JointState))
             self._on_command(msg, gid)
@@ -209,7 +222,15 @@ class HwSimNode(Node):
         if self.run_until_ns is not None and self._held():
             self.held_command = (msg, gid)     # served when run_until is raised
             return
-        setpoints = self._parse(msg)
+        # The usual command is screened compiled, any other (or on a plant not live) parsed:
+        # the same setpoints and verdicts (test_supervision.py).
+        setpoints, verdict = self._screen(msg)
+        if verdict is None:
+            setpoints = self._parse(msg)
+            command = self.supervisor.command
+        else:
+            setpoints = None if verdict == NON_FINITE else setpoints
+            command = self.supervisor.command_values
         if setpoints is None:
             self.counters['rejected_commands'] += 1
             self.get_logger().warning('rejected /motor_commands (unknown joint, NaN/inf or '
@@ -217,11 +238,12 @@ class HwSimNode(Node):
                                       throttle_duration_sec=1.0)
         if not self.command_source.follows(gid, self.supervisor.armed):
             return
-        valid = setpoints is not None and self._in_range(setpoints)
+        valid = setpoints is not None and (verdict == ACCEPTED or self._in_range(
+            setpoints if verdict is None else setpoints_of(setpoints)))
         if not self.sim_time:
             if valid:
                 self.command_source.taken(gid)
-                self.supervisor.command(setpoints, self.plant.t)
+                command(setpoints, self.plant.t)
             return
         stamp = msg.stamp_ns
         now = self.tick * self.period_ns
@@ -239,7 +261,7 @@ class HwSimNode(Node):
         self.started = True
         self.command_source.taken(gid)
         self._auto_arm()    # before the tick's command, which the armed drives then follow
-        self.supervisor.command(setpoints, self.plant.t)
+        command(setpoints, self.plant.t)
         self._advance()
 
     def _in_range(self, setpoints):
@@ -311,7 +333,7 @@ class HwSimNode(Node):
         self.clock_msg = ClockMsg(clock=self.stamp)
         self.status_msg = DrivesStatus(drives=[DriveStatus(name=m) for m in MOTORS])
         self.status_msg.header.stamp = self.stamp
-        self.fault_codes = {f: getattr(DriveStatus, f'FAULT_{f.name}') for f in Fault}
+        self.fault_codes = {int(f): getattr(DriveStatus, f'FAULT_{f.name}') for f in Fault}
 
     def _set_stamp(self):
         """t_k in lockstep, the node clock otherwise, into the shared stamp."""
@@ -335,10 +357,14 @@ class HwSimNode(Node):
     def _publish_status(self):
         msg = self.status_msg
         msg.supply_voltage, rows, faults = drive_status(self.plant, self.supervisor)
+        codes = self.fault_codes
         for out, row, fault in zip(msg.drives, rows, faults):
-            for name, value in zip(DRIVE_FIELDS, row):
-                setattr(out, name, value)
-            out.fault = self.fault_codes[Fault(fault)]
+            # (one assignment of the row: a setattr loop over DRIVE_FIELDS takes about twice
+            # as long)
+            (out.armed, out.position, out.velocity, out.torque, out.current, out.voltage,
+             out.electrical_power, out.mechanical_power, out.temperature,
+             out.current_limited) = row
+            out.fault = codes[fault]
         self.pub_status.publish(msg)
 
     def _publish_diagnostics(self, stamp):
