@@ -87,9 +87,14 @@ class PublisherTap:
                                                   ctypes.byref(allocator)) != RCL_RET_OK:
             return
         self._info = _MessageInfo()
-        # (bound once: rcl_take_serialized_message runs for every message)
+        # (bound once: rcl_take_serialized_message runs for every message; the buffer's
+        # pointer and length, and the GID, read through views of the structures: a field
+        # read through ctypes builds an object per level)
         self._take, self._sub_pointer = self._rcl.rcl_take_serialized_message, self._sub.pointer
         self._buffer_ref, self._info_ref = ctypes.byref(self._buffer), ctypes.byref(self._info)
+        self._buffer_words = (ctypes.c_size_t * 2).from_buffer(self._buffer)
+        self._gid = (ctypes.c_char * GID_SIZE).from_buffer(
+            self._info, _MessageInfo.publisher_gid.offset + _Gid.data.offset)
         self._done = set()       # handed out from the node's subscription, not the tap
         self._handled = set()    # handed out from the tap before their wake-up came
         self.available = True
@@ -98,8 +103,8 @@ class PublisherTap:
         """(serialized message, GID) of the tap's next message, or None (none there)."""
         if self._take(self._sub_pointer, self._buffer_ref, self._info_ref, None) != RCL_RET_OK:
             return None
-        return (ctypes.string_at(self._buffer.buffer, self._buffer.buffer_length),
-                bytes(self._info.publisher_gid.data))
+        pointer, length = self._buffer_words      # (_Uint8Array: buffer, buffer_length)
+        return ctypes.string_at(pointer, length), self._gid.raw
 
     def take(self, raw):
         """The messages to handle now, [(serialized, GID or None)], for ``raw``: a message the
@@ -110,8 +115,9 @@ class PublisherTap:
         """
         if not self.available:
             return [(raw, None)]
-        if raw in self._handled:
-            self._handled.discard(raw)      # the tap handed it out with an earlier message
+        handled, done = self._handled, self._done
+        if handled and raw in handled:
+            handled.discard(raw)            # the tap handed it out with an earlier message
             return []
         out, deadline = [], None
         while True:
@@ -121,18 +127,18 @@ class PublisherTap:
                     deadline = time.monotonic() + WAIT
                 elif time.monotonic() > deadline:
                     out.append((raw, None))
-                    self._done.add(raw)
+                    done.add(raw)
                     break
                 continue
             data = got[0]
-            if data in self._done:
-                self._done.discard(data)    # handed out before the tap had it
+            if done and data in done:
+                done.discard(data)          # handed out before the tap had it
                 continue
             out.append(got)
             if data == raw:
                 break
-            self._handled.add(data)
-        if len(self._done) > _KEEP or len(self._handled) > _KEEP:
+            handled.add(data)
+        if len(done) > _KEEP or len(handled) > _KEEP:
             self._trim()
         return out
 

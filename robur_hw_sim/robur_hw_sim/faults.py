@@ -77,6 +77,9 @@ class Supervisor:
         self._speed_bounds = [d.max_speed * (1.0 + self.params.speed_margin)
                               for d in plant.drives]
         self._bounds = tuple(self._speed_bounds)     # (the compiled screen's argument)
+        # the compiled trip screen's constants (``_quiet``)
+        self._quiet_limits = (plant.params.thermal.trip, self.params.following_error,
+                              self.params.stuck_speed)
 
     # -- commands and arming -----------------------------------------------------
 
@@ -93,10 +96,10 @@ class Supervisor:
         (a value is not finite), ``supervision.ACCEPTED``, or the index of the first motor out
         of range (``out_of_range`` names why); None where it does not apply (a plant not
         live, no numba): the caller then takes the Python path."""
-        if not self.plant.live or supervision.screen is None:
+        plant = self.plant
+        if not plant.live or supervision.screen is None:
             return None
-        return supervision.screen(self.plant.kernel_state()[1], values, t, self._bounds,
-                                  self.params.following_error)
+        return supervision.screen(plant._ds, values, t, self._bounds, self.params.following_error)
 
     def command_values(self, values, t):
         """``command`` of the flat ``values`` of ``screen`` (τ 0 without efforts)."""
@@ -105,7 +108,7 @@ class Supervisor:
             return
         self.last_command = t
         if self.armed:
-            supervision.latch(self.plant.kernel_state()[1], values, t)
+            supervision.latch(self.plant._ds, values, t)
 
     def out_of_range(self, setpoints, t):
         """Why setpoints [(u, u̇, τ)] × 4 at time t are out of range: (motor index, reason) or None.
@@ -227,11 +230,10 @@ class Supervisor:
             for k in range(4):
                 if self.faults[k] != Fault.UNDER_VOLTAGE:
                     self._trip(k, Fault.UNDER_VOLTAGE)
-        trip, bound, slow = plant.params.thermal.trip, p.following_error, p.stuck_speed
         limited_since, lagging_since = self._limited_since, self._lagging_since
-        if limited_since == _UNTIMED and lagging_since == _UNTIMED \
-                and self._quiet(t, trip, bound, slow, p.encoder_missed):
+        if limited_since == _UNTIMED and lagging_since == _UNTIMED and self._quiet(t):
             return      # (the usual tick: no condition holds, none was holding)
+        trip, bound, slow = self._quiet_limits
         rows, temperature = plant.supervision_state()
         for k, drive in enumerate(plant.drives):
             row = rows[k]
@@ -259,18 +261,18 @@ class Supervisor:
                 self._trip(k, Fault.STUCK)
             rows, temperature = plant.supervision_state()   # a trip changed the drives' modes
 
-    def _quiet(self, t, trip, bound, slow, missed):
+    def _quiet(self, t):
         """True if the trip checks have nothing to do at t (``supervision.quiet`` on a live
-        plant, no encoder ``missed`` samples in a row); False: the checks run."""
+        plant, no encoder ``encoder_missed`` samples in a row); False: the checks run."""
         plant = self.plant
         if not plant.live or supervision.quiet is None:
             return False
+        missed = self.params.encoder_missed
         d0, d1, d2, d3 = plant.drives
         if d0.missed >= missed or d1.missed >= missed or d2.missed >= missed \
                 or d3.missed >= missed:
             return False
-        s, ds = plant.kernel_state()
-        return supervision.quiet(ds, s, t, trip, bound, slow)
+        return supervision.quiet(plant._ds, plant._s, t, *self._quiet_limits)
 
     @staticmethod
     def _held(since, k, condition, t, duration):

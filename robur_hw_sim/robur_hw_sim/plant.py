@@ -574,10 +574,6 @@ class Plant:
         """(s, one row of ds per drive): the state's memoryviews, live only (``readout``)."""
         return self._sv, self._rows
 
-    def kernel_state(self):
-        """(s, ds): the kernel's numpy arrays of the state, live only (compiled readers)."""
-        return self._s, self._ds
-
     def peek(self, name):
         """A copy of state attribute ``name`` (a list; ``theta``, ``u``, ``u_dot``, ...) that
         leaves a live plant live: for readers every tick."""

@@ -9,8 +9,11 @@ arrays (``Plant.live``) is read from them, in the same arithmetic.
 """
 import math
 
+import numpy as np
+
 from robur_hw_sim import kernel as K
 from robur_hw_sim.drive import ACTIVE, quantise
+from robur_hw_sim.jit import compiled
 
 MOTORS = ('motor_1', 'motor_2', 'motor_3', 'motor_4')
 JOINTS = MOTORS + ('dihedral', 'shoulder_incidence')
@@ -48,10 +51,16 @@ def parse_setpoints(plant, names, position, velocity, effort):
 def joint_sample(plant, last):
     """(encoders, position, velocity, effort): ``encoder_positions(plant, last)`` and the
     ``joint_state`` lists over them; a live plant is read in one pass, same arithmetic
-    (``quantise`` inlined), since both the node and the engine take it every tick."""
+    (``quantise`` inlined; compiled, ``_joint_sample``, with numba), since both the node and
+    the engine take it every tick."""
     if not plant.live:
         encoders = encoder_positions(plant, last)
         return (encoders, *joint_state(plant, encoders))
+    if _sample is not None:
+        v = _sample(plant._s, plant._ds, plant.resolutions, *plant.k_gear)
+        if math.isfinite(v[0] + v[1] + v[2] + v[3]):    # (else math.floor raises, below)
+            encoders = list(v[:4])
+            return encoders, encoders + [v[4], v[5]], list(v[6:12]), list(v[12:])
     s, rows = plant.state_views()
     kf, kr = plant.k_gear
     floor = math.floor
@@ -60,6 +69,26 @@ def joint_sample(plant, last):
     return (encoders, encoders + [theta_f, kf * theta_f + kr * s[K.KIN + 6]],
             [r[K.W_EST] for r in rows] + [rate_f, kf * rate_f + kr * s[K.THETA_DOT + 1]],
             [r[K.TAU_EM] - r[K.LOSS] for r in rows] + [s[K.AERO_OUT], s[K.AERO_OUT + 1]])
+
+
+def _joint_sample(s, ds, resolutions, kf, kr):
+    """``joint_sample``'s numbers of a live plant, flat (encoders, the two joints' positions,
+    the six speeds, the six efforts), from its arrays: the same arithmetic (``np.floor``: the
+    double ``math.floor``'s integer is, for a finite value)."""
+    e0 = np.floor(s[K.U] / resolutions[0] + 0.5) * resolutions[0]
+    e1 = np.floor(s[K.U + 1] / resolutions[1] + 0.5) * resolutions[1]
+    e2 = np.floor(s[K.U + 2] / resolutions[2] + 0.5) * resolutions[2]
+    e3 = np.floor(s[K.U + 3] / resolutions[3] + 0.5) * resolutions[3]
+    theta_f, rate_f = s[K.KIN], s[K.THETA_DOT]
+    return (e0, e1, e2, e3, theta_f, kf * theta_f + kr * s[K.KIN + 6],
+            ds[0, K.W_EST], ds[1, K.W_EST], ds[2, K.W_EST], ds[3, K.W_EST],
+            rate_f, kf * rate_f + kr * s[K.THETA_DOT + 1],
+            ds[0, K.TAU_EM] - ds[0, K.LOSS], ds[1, K.TAU_EM] - ds[1, K.LOSS],
+            ds[2, K.TAU_EM] - ds[2, K.LOSS], ds[3, K.TAU_EM] - ds[3, K.LOSS],
+            s[K.AERO_OUT], s[K.AERO_OUT + 1])
+
+
+_sample = compiled(_joint_sample)
 
 
 def encoder_positions(plant, last):

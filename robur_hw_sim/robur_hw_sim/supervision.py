@@ -4,7 +4,7 @@ the trip checks' usual outcome, nothing to do.
 hw_sim runs ``parse_setpoints``, ``Supervisor.out_of_range``, ``Supervisor.command`` and
 ``Supervisor.check`` every tick; in CPython they loop over the four drives' rows one value at
 a time. Here the same arithmetic, in the same order, runs over the kernel's arrays (``s``,
-``ds``: ``Plant.kernel_state``) in one call each. A command comes as the flat tuple of its
+``ds``: a live plant's ``_s``, ``_ds``) in one call each. A command comes as the flat tuple of its
 values (u × 4, u̇ × 4, then τ × 4 or none: the usual /motor_commands). These functions only
 decide the usual case; whatever they flag (a value out of range, a trip condition) is handed
 to the Supervisor's own Python code, which names it and acts. Without numba they are None
