@@ -182,6 +182,11 @@ class SourceLock:
     def arm(self):
         self.locked = self.source
 
+    def obeyed(self, gid, armed):
+        """Whether ``follows(gid, armed)`` is True and changes nothing (armed, and ``gid`` is
+        the publisher followed, or unknown)."""
+        return armed and (gid is None or gid == self.locked)
+
     def follows(self, gid, armed):
         """Whether the drives obey a command from ``gid`` (None: the tap missed it, or no tap:
         nothing tells the publishers apart). A rejected one neither moves the drives nor

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 from robur_hw_sim import supervision
+from robur_hw_sim.supervision import ACCEPTED
 from robur_hw_sim.drive import ACTIVE, HOLD, OFF
 from robur_hw_sim.kernel import ENC, LIMITED, MODE, T_CMD, U_CMD, U_HOLD, W_CMD, W_EST
 
@@ -90,16 +91,21 @@ class Supervisor:
             for drive, (u, w, tau) in zip(self.plant.drives, setpoints):
                 drive.command(u, w, t, tau)
 
-    def screen(self, values, t):
+    def screen(self, values, t, command=False):
         """``parse_setpoints`` and ``out_of_range`` at once, compiled, for a command in motor
         order, flat: ``values`` = (u × 4, u̇ × 4, then τ × 4 or none). ``supervision.NON_FINITE``
         (a value is not finite), ``supervision.ACCEPTED``, or the index of the first motor out
         of range (``out_of_range`` names why); None where it does not apply (a plant not
-        live, no numba): the caller then takes the Python path."""
+        live, no numba): the caller then takes the Python path. With ``command``, an accepted
+        command is also taken at once, as ``command_values`` takes it (one call less)."""
         plant = self.plant
         if not plant.live or supervision.screen is None:
             return None
-        return supervision.screen(plant._ds, values, t, self._bounds, self.params.following_error)
+        verdict = supervision.screen(plant._ds, values, t, self._bounds,
+                                     self.params.following_error, command and self.armed)
+        if command and verdict == ACCEPTED:
+            self.last_command = t
+        return verdict
 
     def command_values(self, values, t):
         """``command`` of the flat ``values`` of ``screen`` (τ 0 without efforts)."""

@@ -200,16 +200,23 @@ class HwSimNode(Node):
         """Setpoints [(u, u̇, τ)] × 4 from a command (``JointStateFields``), or None (rejected)."""
         return parse_setpoints(self.plant, msg.name, msg.position, msg.velocity, msg.effort)
 
-    def _screen(self, msg):
-        """(the command's values, flat, and ``Supervisor.screen``'s verdict on them) for the
-        usual command, the four motors in order with 4 positions, 4 speeds, 0 or 4 efforts;
-        (None, None) for any other, or where the screen does not apply (``_parse`` then)."""
+    def _screen(self, msg, gid):
+        """(the command's values, flat, ``Supervisor.screen``'s verdict on them, and whether
+        the supervisor took it) for the usual command, the four motors in order with 4
+        positions, 4 speeds, 0 or 4 efforts; (None, None, False) for any other, or where the
+        screen does not apply (``_parse`` then). It takes the tick's command of the source
+        it follows (the one ``_on_command`` obeys with nothing in between that changes the
+        drives: no arming due) in the same call."""
         position, velocity, effort = msg.position, msg.velocity, msg.effort
         if msg.name is not _MOTOR_NAMES or len(position) != 4 or len(velocity) != 4 \
                 or len(effort) not in (0, 4):
-            return None, None
+            return None, None, False
         values = position + velocity + effort
-        return values, self.supervisor.screen(values, self.plant.t)
+        take = self.sim_time and self.arm_time is None \
+            and msg.stamp_ns == self.tick * self.period_ns \
+            and self.command_source.obeyed(gid, self.supervisor.armed)
+        verdict = self.supervisor.screen(values, self.plant.t, take)
+        return values, verdict, take and verdict == ACCEPTED
 
     def _on_command_raw(self, raw):
         for data, gid in self.tap.take(raw):
@@ -224,7 +231,7 @@ class HwSimNode(Node):
             return
         # The usual command is screened compiled, any other (or on a plant not live) parsed:
         # the same setpoints and verdicts (test_supervision.py).
-        setpoints, verdict = self._screen(msg)
+        setpoints, verdict, taken = self._screen(msg, gid)
         if verdict is None:
             setpoints = self._parse(msg)
             command = self.supervisor.command
@@ -261,7 +268,8 @@ class HwSimNode(Node):
         self.started = True
         self.command_source.taken(gid)
         self._auto_arm()    # before the tick's command, which the armed drives then follow
-        command(setpoints, self.plant.t)
+        if not taken:
+            command(setpoints, self.plant.t)
         self._advance()
 
     def _in_range(self, setpoints):

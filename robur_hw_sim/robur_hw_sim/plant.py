@@ -458,18 +458,18 @@ class Plant:
 
     def advance(self, n):
         """n physics steps, then the thermal update over their span."""
+        if self.live:   # (live, the plant is the usual one: an encoder fault or a stuck rotor
+            self._advance_compiled(n)   # hands its state back to the plain attributes first)
+            return
         usual = self.compiled and self.fast and not (self.belt or self.any_stuck)
         for d in self.drives if usual else ():
             if d.noise or d.dropout:
                 usual = False
                 break
         if usual:
-            if not self.live:
-                self._to_arrays()
+            self._to_arrays()
             self._advance_compiled(n)
         else:
-            if self.live:
-                self._to_python()
             step = self.step
             for _ in range(n):
                 step()

@@ -14,15 +14,16 @@ these same functions interpreted and against the Supervisor's own methods.
 import math
 
 from robur_hw_sim.drive import ACTIVE, OFF
-from robur_hw_sim.jit import compiled
+from robur_hw_sim.jit import compiled, jitable
 from robur_hw_sim.kernel import ENC, LIMITED, MODE, T_CMD, TAU_CMD, TEMPERATURE, U_CMD, W_CMD, W_EST
 
 NON_FINITE = -2     # ``screen``: a value is NaN or infinite (``parse_setpoints`` gives None)
 ACCEPTED = -1       # ``screen``: within range (``Supervisor.out_of_range`` gives None)
 
 
-def _screen(ds, values, t, bounds, following_error):
-    """NON_FINITE, ACCEPTED, or the first motor ``Supervisor.out_of_range`` would name."""
+def _screen(ds, values, t, bounds, following_error, latch):
+    """NON_FINITE, ACCEPTED, or the first motor ``Supervisor.out_of_range`` would name; with
+    ``latch``, an accepted command is latched too (``_latch``)."""
     for x in values:
         if not math.isfinite(x):
             return NON_FINITE
@@ -35,9 +36,12 @@ def _screen(ds, values, t, bounds, following_error):
         if abs(u - ds[k, ENC]) > following_error and abs(
                 u - (ds[k, U_CMD] + ds[k, W_CMD] * (t - ds[k, T_CMD]))) > following_error:
             return k
+    if latch:
+        _latch(ds, values, t)
     return ACCEPTED
 
 
+@jitable
 def _latch(ds, values, t):
     """``Drive.command`` of each drive with its setpoint in ``values`` (τ 0 without efforts)."""
     for k in range(4):
