@@ -119,9 +119,16 @@ class PublisherTap:
         if handled and raw in handled:
             handled.discard(raw)            # the tap handed it out with an earlier message
             return []
+        got = self._take_one()
+        if got is not None and not done and got[0] == raw:
+            return [got]        # the usual case: the tap's next message is ``raw``
+        return self._pair(raw, got)
+
+    def _pair(self, raw, got):
+        """``take`` on from ``got``, the tap's next message (None: none there yet)."""
+        handled, done = self._handled, self._done
         out, deadline = [], None
         while True:
-            got = self._take_one()
             if got is None:
                 if deadline is None:
                     deadline = time.monotonic() + WAIT
@@ -129,15 +136,14 @@ class PublisherTap:
                     out.append((raw, None))
                     done.add(raw)
                     break
-                continue
-            data = got[0]
-            if done and data in done:
-                done.discard(data)          # handed out before the tap had it
-                continue
-            out.append(got)
-            if data == raw:
-                break
-            handled.add(data)
+            elif done and got[0] in done:
+                done.discard(got[0])        # handed out before the tap had it
+            else:
+                out.append(got)
+                if got[0] == raw:
+                    break
+                handled.add(got[0])
+            got = self._take_one()
         if len(done) > _KEEP or len(handled) > _KEEP:
             self._trim()
         return out

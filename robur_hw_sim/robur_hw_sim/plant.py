@@ -479,9 +479,8 @@ class Plant:
         """``step`` n times and ``update_thermal`` in the compiled kernel, on the arrays."""
         dk, mc, abl = self._kernel_constants
         ac, strips = self._aero_arrays()
-        every = self.aero_every if self.wing is not None else 0
-        kernel.advance_steps(n, self.steps, every, self._s, self._ds, dk, mc, abl, ac, strips,
-                             self._thermal_constants)
+        kernel.advance_steps(n, self.steps, self.aero_every if self.wing is not None else 0,
+                             self._s, self._ds, dk, mc, abl, ac, strips, self._thermal_constants)
         self.steps += n
         self.t = self.steps * self.h
 
