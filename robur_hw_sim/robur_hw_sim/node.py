@@ -52,7 +52,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
 from robur_cdr.joint_state import JointStateFields, JointStateReader
-from robur_hw_sim import jit
+from robur_hw_sim import jit, readout, supervision
 from robur_hw_sim.command_source import PublisherTap, SourceLock
 from robur_hw_sim.aero import WingAero, regime_pitch
 from robur_hw_sim.config import (GROUPS, TOP, StartupError,  # noqa: F401 (StartupError: API)
@@ -87,6 +87,8 @@ class HwSimNode(Node):
         self.physics = physics_path(self.plant)
         self.get_logger().info(f'physics: {self.physics}')
         self.supervisor = Supervisor(self.plant, fault_params)
+        supervision.warm_up(self.plant)     # (the compiled per-tick paths, now: not mid-run)
+        readout.warm_up(self.plant)
         self.launch = Launch(values['flight_speed'], values['launch_ramp'])
         self.arm_time = values['arm_time'] if values['arm_time'] >= 0.0 else None
         self.run_until_ns = self._until_ns(values['run_until'])

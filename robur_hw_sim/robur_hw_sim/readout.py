@@ -91,6 +91,14 @@ def _joint_sample(s, ds, resolutions, kf, kr):
 _sample = compiled(_joint_sample)
 
 
+def warm_up(plant):
+    """Compile ``_joint_sample`` (or load it from the cache) for ``plant``, on arrays of its
+    own, now rather than at the first tick."""
+    if _sample is not None and plant.compiled:
+        _sample(np.zeros(K.S_SIZE), np.zeros((4, len(K.DRIVE_FIELDS))), plant.resolutions,
+                *plant.k_gear)
+
+
 def encoder_positions(plant, last):
     """What the encoders report now (quantised, with injected noise/dropout; a dropped
     sample repeats ``last``, the previous report)."""

@@ -4,18 +4,22 @@ the trip checks' usual outcome, nothing to do.
 hw_sim runs ``parse_setpoints``, ``Supervisor.out_of_range``, ``Supervisor.command`` and
 ``Supervisor.check`` every tick; in CPython they loop over the four drives' rows one value at
 a time. Here the same arithmetic, in the same order, runs over the kernel's arrays (``s``,
-``ds``: a live plant's ``_s``, ``_ds``) in one call each. A command comes as the flat tuple of its
-values (u × 4, u̇ × 4, then τ × 4 or none: the usual /motor_commands). These functions only
-decide the usual case; whatever they flag (a value out of range, a trip condition) is handed
-to the Supervisor's own Python code, which names it and acts. Without numba they are None
-and the Supervisor runs its Python code alone; the tests hold the compiled functions against
-these same functions interpreted and against the Supervisor's own methods.
+``ds``: a live plant's ``_s``, ``_ds``) in one call each. A command comes as the flat tuple
+of its values (u × 4, u̇ × 4, then τ × 4 or none: the usual /motor_commands). These functions
+only decide the usual case; whatever they flag (a value out of range, a trip condition) is
+handed to the Supervisor's own Python code, which names it and acts. Without numba they are
+None and the Supervisor runs its Python code alone; the tests (test_supervision.py) hold the
+compiled functions against these same functions interpreted and against the Supervisor's own
+methods.
 """
 import math
 
+import numpy as np
+
 from robur_hw_sim.drive import ACTIVE, OFF
 from robur_hw_sim.jit import compiled, jitable
-from robur_hw_sim.kernel import ENC, LIMITED, MODE, T_CMD, TAU_CMD, TEMPERATURE, U_CMD, W_CMD, W_EST
+from robur_hw_sim.kernel import (DRIVE_FIELDS, ENC, LIMITED, MODE, S_SIZE, T_CMD, TAU_CMD,
+                                 TEMPERATURE, U_CMD, W_CMD, W_EST)
 
 NON_FINITE = -2     # ``screen``: a value is NaN or infinite (``parse_setpoints`` gives None)
 ACCEPTED = -1       # ``screen``: within range (``Supervisor.out_of_range`` gives None)
@@ -71,3 +75,16 @@ def _quiet(ds, s, t, trip, following_error, stuck_speed):
 
 
 screen, latch, quiet = compiled(_screen), compiled(_latch), compiled(_quiet)
+
+
+def warm_up(plant):
+    """Compile these functions (or load them from the cache) for the arguments a Supervisor
+    of ``plant`` gives them, now rather than at the first tick (on arrays of their own)."""
+    if screen is None or not plant.compiled:
+        return
+    s, ds = np.zeros(S_SIZE), np.zeros((4, len(DRIVE_FIELDS)))
+    bounds = tuple(float(d.max_speed) for d in plant.drives)
+    for n in (8, 12):                                   # without efforts, with
+        screen(ds, (0.0,) * n, 0.0, bounds, 1.0, False)
+        latch(ds, (0.0,) * n, 0.0)
+    quiet(ds, s, 0.0, 1.0, 1.0, 1.0)
