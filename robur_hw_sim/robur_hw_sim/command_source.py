@@ -90,7 +90,8 @@ class PublisherTap:
         # (bound once: rcl_take_serialized_message runs for every message; the buffer's
         # pointer and length, and the GID, read through views of the structures: a field
         # read through ctypes builds an object per level)
-        self._take, self._sub_pointer = self._rcl.rcl_take_serialized_message, self._sub.pointer
+        self._take = self._rcl.rcl_take_serialized_message
+        self._sub_pointer = ctypes.c_void_p(self._sub.pointer)     # (converted once)
         self._buffer_ref, self._info_ref = ctypes.byref(self._buffer), ctypes.byref(self._info)
         self._buffer_words = (ctypes.c_size_t * 2).from_buffer(self._buffer)
         self._gid = (ctypes.c_char * GID_SIZE).from_buffer(

@@ -478,8 +478,13 @@ class Plant:
     def _advance_compiled(self, n):
         """``step`` n times and ``update_thermal`` in the compiled kernel, on the arrays."""
         dk, mc, abl = self._kernel_constants
-        ac, strips = self._aero_arrays()
-        kernel.advance_steps(n, self.steps, self.aero_every if self.wing is not None else 0,
+        wing = self.wing
+        if wing is not None and wing is self._aero_wing:    # (the usual tick: only its speed)
+            ac, strips = self._aero_constants, self._strips
+            ac[kernel.A_SPEED] = wing.flight_speed
+        else:
+            ac, strips = self._aero_arrays()
+        kernel.advance_steps(n, self.steps, self.aero_every if wing is not None else 0,
                              self._s, self._ds, dk, mc, abl, ac, strips, self._thermal_constants)
         self.steps += n
         self.t = self.steps * self.h
