@@ -11,6 +11,8 @@ except ImportError:
         return function
 
 
-def compiled(function):
-    """``function`` compiled (the machine code cached beside its module), or None without numba."""
-    return numba.njit(cache=True, nogil=True)(function) if numba is not None else None
+def compiled(function, nogil=True):
+    """``function`` compiled (the machine code cached beside its module), or None without numba.
+    ``nogil=False`` for the small per-tick functions: releasing the GIL costs more than they
+    take to run."""
+    return numba.njit(cache=True, nogil=nogil)(function) if numba is not None else None

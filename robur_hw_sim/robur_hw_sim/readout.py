@@ -88,7 +88,7 @@ def _joint_sample(s, ds, resolutions, kf, kr):
             s[K.AERO_OUT], s[K.AERO_OUT + 1])
 
 
-_sample = compiled(_joint_sample)
+_sample = compiled(_joint_sample, nogil=False)
 
 
 def warm_up(plant):

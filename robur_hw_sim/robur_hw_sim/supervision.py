@@ -74,7 +74,8 @@ def _quiet(ds, s, t, trip, following_error, stuck_speed):
     return True
 
 
-screen, latch, quiet = compiled(_screen), compiled(_latch), compiled(_quiet)
+screen, latch = compiled(_screen, nogil=False), compiled(_latch, nogil=False)
+quiet = compiled(_quiet, nogil=False)
 
 
 def warm_up(plant):
