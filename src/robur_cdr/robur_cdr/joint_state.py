@@ -111,12 +111,17 @@ class JointStateReader:
                 self._layouts.setdefault(size + extra, []).append(template)
 
     def __call__(self, raw):
+        return self.read(raw)[0]
+
+    def read(self, raw):
+        """(``JointStateFields`` or None, as ``__call__``; the doubles (position, velocity,
+        effort) in one tuple when ``raw`` has a template's layout, else None)."""
         for fixed_unpack, fixed, values_unpack, a, b in self._layouts.get(len(raw), ()):
             if fixed_unpack(raw) == fixed:
                 v = values_unpack(raw)
                 return JointStateFields(v[0] * NS + v[1], self.usual_names, v[2:a], v[a:b],
-                                        v[b:])
-        return read_joint_state(raw, self.usual_names)
+                                        v[b:]), v[2:]
+        return read_joint_state(raw, self.usual_names), None
 
 
 def _template(names, counts):

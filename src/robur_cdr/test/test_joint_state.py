@@ -142,6 +142,10 @@ def test_the_template_reader_equals_the_reader_on_every_input():
                 assert key(got) == key(want) and (got.name is USUAL) == (want.name is USUAL)
                 assert all(type(getattr(got, f)) is tuple for f in ('position', 'velocity',
                                                                      'effort'))
+            fields, values = reader.read(data)
+            assert values is None or (fields.name is USUAL and same(
+                values, fields.position + fields.velocity + fields.effort))
+        assert (reader.read(raw)[1] is not None) == templated(reader, raw)
         fast += templated(reader, raw)
     assert fast > 100       # (the usual layouts, 5 in 8 of the 200 commands, through a template)
 
