@@ -11,9 +11,9 @@ import math
 from dataclasses import dataclass
 
 from robur_hw_sim import supervision
-from robur_hw_sim.supervision import ACCEPTED
 from robur_hw_sim.drive import ACTIVE, HOLD, OFF
 from robur_hw_sim.kernel import ENC, LIMITED, MODE, T_CMD, U_CMD, U_HOLD, W_CMD, W_EST
+from robur_hw_sim.supervision import ACCEPTED
 
 
 class Fault(enum.IntEnum):

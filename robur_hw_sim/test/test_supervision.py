@@ -6,6 +6,7 @@ import random
 import pytest
 from rclpy.parameter import Parameter
 from robur_kinematics import DEFAULT_GEOMETRY as G
+from robur_msgs.msg import DriveStatus
 
 from robur_cdr.joint_state import JointStateFields
 from robur_hw_sim import kernel, readout, supervision
@@ -13,7 +14,7 @@ from robur_hw_sim.drive import ACTIVE, HOLD, OFF
 from robur_hw_sim.faults import Fault, Injection, Supervisor, setpoints_of
 from robur_hw_sim.node import _MOTOR_NAMES, HwSimNode
 from robur_hw_sim.plant import Plant, PlantParams
-from robur_hw_sim.readout import MOTORS, joint_sample, parse_setpoints
+from robur_hw_sim.readout import DRIVE_FIELDS, MOTORS, drive_status, joint_sample, parse_setpoints
 from robur_hw_sim.scenario import CrankCommand, run
 
 pytestmark = pytest.mark.skipif(supervision.screen is None, reason='numba is not installed')
@@ -253,6 +254,13 @@ def test_the_usual_command_path_equals_the_general_one(ros_context):
         assert nodes[0].counters['stale_commands'] > 0 and nodes[0].tick > 200
         assert nodes[0].supervisor.fault_events > 0
         assert len(calls) < nodes[0].tick / 2     # mostly taken in the screen's own call
+        sim = nodes[0]                  # /drives/status, filled one row per assignment
+        sim._publish_status()
+        supply, rows, faults = drive_status(sim.plant, sim.supervisor)
+        assert sim.status_msg.supply_voltage == supply
+        for out, row, fault in zip(sim.status_msg.drives, rows, faults):
+            assert [getattr(out, name) for name in DRIVE_FIELDS] == list(row)
+            assert out.fault == getattr(DriveStatus, f'FAULT_{Fault(fault).name}')
     finally:
         for node in nodes:
             node.destroy_node()
