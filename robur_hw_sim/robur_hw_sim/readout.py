@@ -13,7 +13,7 @@ import numpy as np
 
 from robur_hw_sim import kernel as K
 from robur_hw_sim.drive import ACTIVE, quantise
-from robur_hw_sim.jit import compiled
+from robur_hw_sim.jit import compiled, jitable
 
 MOTORS = ('motor_1', 'motor_2', 'motor_3', 'motor_4')
 JOINTS = MOTORS + ('dihedral', 'shoulder_incidence')
@@ -91,12 +91,29 @@ def _joint_sample(s, ds, resolutions, kf, kr):
 _sample = compiled(_joint_sample, nogil=False)
 
 
+def _drive_rows(s, ds, armed):
+    """``drive_status``'s rows of a live plant, from its arrays (the same arithmetic)."""
+    return (_drive_row(s, ds, armed, 0), _drive_row(s, ds, armed, 1),
+            _drive_row(s, ds, armed, 2), _drive_row(s, ds, armed, 3))
+
+
+@jitable
+def _drive_row(s, ds, armed, k):
+    torque, i, voltage = ds[k, K.TAU_EM] - ds[k, K.LOSS], ds[k, K.I], ds[k, K.VOLTAGE]
+    return (armed and ds[k, K.MODE] == ACTIVE, ds[k, K.ENC], ds[k, K.W_EST], torque, i, voltage,
+            voltage * i, torque * s[K.U_DOT + k], s[K.TEMPERATURE + k], ds[k, K.LIMITED] != 0.0)
+
+
+_status = compiled(_drive_rows, nogil=False)
+
+
 def warm_up(plant):
-    """Compile ``_joint_sample`` (or load it from the cache) for ``plant``, on arrays of its
-    own, now rather than at the first tick."""
+    """Compile ``_joint_sample`` and ``_drive_rows`` (or load them from the cache) for
+    ``plant``, on arrays of their own, now rather than at the first tick."""
     if _sample is not None and plant.compiled:
-        _sample(np.zeros(K.S_SIZE), np.zeros((4, len(K.DRIVE_FIELDS))), plant.resolutions,
-                *plant.k_gear)
+        s, ds = np.zeros(K.S_SIZE), np.zeros((4, len(K.DRIVE_FIELDS)))
+        _sample(s, ds, plant.resolutions, *plant.k_gear)
+        _status(s, ds, False)
 
 
 def encoder_positions(plant, last):
@@ -136,7 +153,9 @@ def drive_status(plant, supervisor):
     """(supply voltage, [per-motor ``DRIVE_FIELDS`` tuple], [fault code]) of /drives/status."""
     rows = []
     armed = supervisor.armed
-    if plant.live:
+    if plant.live and _status is not None:
+        rows = list(_status(plant._s, plant._ds, armed))
+    elif plant.live:
         s, state = plant.state_views()
         for k, r in enumerate(state):
             torque, i, voltage = r[K.TAU_EM] - r[K.LOSS], r[K.I], r[K.VOLTAGE]

@@ -1,4 +1,4 @@
-"""The compiled per-tick paths (robur_hw_sim.supervision, readout's joint sample) against the
+"""The compiled per-tick paths (robur_hw_sim.supervision, readout's samples) against the
 interpreted ones, and hw_sim's usual-command path against its general one, bit for bit."""
 import math
 import random
@@ -83,6 +83,9 @@ def test_compiled_functions_equal_themselves_interpreted():
         assert supervision.quiet(ds, s, t, *limits) == supervision._quiet(ds, s, t, *limits)
         assert joint_sample_bits(readout._sample(s, ds, plant.resolutions, *plant.k_gear)) == \
             joint_sample_bits(readout._joint_sample(s, ds, plant.resolutions, *plant.k_gear))
+        armed = rng.random() < 0.7
+        rows, want = readout._status(s, ds, armed), readout._drive_rows(s, ds, armed)
+        assert [bits(r) for r in rows] == [bits(r) for r in want]
         plant.advance(10)
 
 
@@ -200,12 +203,14 @@ def test_the_trip_screen_changes_nothing_the_checks_do():
                for *_, limited, lagging, _, live in with_screen)
 
 
-def test_joint_sample_compiled_equals_the_python_readers(monkeypatch):
-    plant, _ = flying()
-    compiled = joint_sample(plant, [0.0] * 4)
+def test_the_compiled_readouts_equal_the_python_readers(monkeypatch):
+    plant, sup = flying()
+    sample, status = joint_sample(plant, [0.0] * 4), drive_status(plant, sup)
     monkeypatch.setattr(readout, '_sample', None)
-    assert joint_sample(plant, [0.0] * 4) == compiled
-    assert all(type(x) is float for part in compiled for x in part)
+    monkeypatch.setattr(readout, '_status', None)
+    assert joint_sample(plant, [0.0] * 4) == sample and drive_status(plant, sup) == status
+    assert all(type(x) is float for part in sample for x in part)
+    assert [type(x) for x in status[1][0]] == [bool] + [float] * 8 + [bool]
 
 
 def command_node(ros_context, name):
