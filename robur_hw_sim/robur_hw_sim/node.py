@@ -51,7 +51,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 
-from robur_cdr.joint_state import JointStateFields, JointStateReader
+from robur_cdr.joint_state import JointStateFields, UsualReader
 from robur_hw_sim import jit, readout, supervision
 from robur_hw_sim.command_source import PublisherTap, SourceLock
 from robur_hw_sim.aero import WingAero, regime_pitch
@@ -66,7 +66,7 @@ from robur_hw_sim.supervision import ACCEPTED, NON_FINITE
 
 NS = 1_000_000_000
 _MOTOR_NAMES = list(MOTORS)     # (a list: parse_setpoints' index-order fast path compares one)
-_read_command = JointStateReader(_MOTOR_NAMES)   # (names: _MOTOR_NAMES itself, when usual)
+_read_command = UsualReader(_MOTOR_NAMES).read   # (names: _MOTOR_NAMES itself, when usual)
 TELEMETRY_DEPTH = 1000  # samples of history on the 1 kHz telemetry writers (1 s)
 
 
@@ -202,20 +202,18 @@ class HwSimNode(Node):
         """Setpoints [(u, u̇, τ)] × 4 from a command (``JointStateFields``), or None (rejected)."""
         return parse_setpoints(self.plant, msg.name, msg.position, msg.velocity, msg.effort)
 
-    def _screen(self, msg, gid, values):
+    def _screen(self, msg, gid):
         """(the command's values, flat, ``Supervisor.screen``'s verdict on them, and whether
         the supervisor took it) for the usual command, the four motors in order with 4
-        positions, 4 speeds, 0 or 4 efforts (``values``: those of a templated read, or None);
-        (None, None, False) for any other, or where the screen does not apply (``_parse``
-        then). It takes the tick's command of the source it follows (the one ``_on_command``
-        obeys with nothing in between that changes the drives: no arming due) in the same
-        call."""
-        if values is None:
-            position, velocity, effort = msg.position, msg.velocity, msg.effort
-            if msg.name is not _MOTOR_NAMES or len(position) != 4 or len(velocity) != 4 \
-                    or len(effort) not in (0, 4):
-                return None, None, False
-            values = position + velocity + effort
+        positions, 4 speeds, 0 or 4 efforts; (None, None, False) for any other, or where the
+        screen does not apply (``_parse`` then). It takes the tick's command of the source
+        it follows (the one ``_on_command`` obeys with nothing in between that changes the
+        drives: no arming due) in the same call."""
+        position, velocity, effort = msg.position, msg.velocity, msg.effort
+        if msg.name is not _MOTOR_NAMES or len(position) != 4 or len(velocity) != 4 \
+                or len(effort) not in (0, 4):
+            return None, None, False
+        values = position + velocity + effort
         take = self.sim_time and self.arm_time is None \
             and msg.stamp_ns == self.tick * self.period_ns \
             and self.command_source.obeyed(gid, self.supervisor.armed)
@@ -224,18 +222,18 @@ class HwSimNode(Node):
 
     def _on_command_raw(self, raw):
         for data, gid in self.tap.take(raw):
-            msg, values = _read_command.read(data)
+            msg = _read_command(data)
             if msg is None:     # (not plain little-endian CDR: the ordinary way)
                 msg = JointStateFields.of(deserialize_message(data, JointState))
-            self._on_command(msg, gid, values)
+            self._on_command(msg, gid)
 
-    def _on_command(self, msg, gid, values=None):
+    def _on_command(self, msg, gid):
         if self.run_until_ns is not None and self._held():
             self.held_command = (msg, gid)     # served when run_until is raised
             return
         # The usual command is screened compiled, any other (or on a plant not live) parsed:
         # the same setpoints and verdicts (test_supervision.py).
-        setpoints, verdict, taken = self._screen(msg, gid, values)
+        setpoints, verdict, taken = self._screen(msg, gid)
         if taken:
             # Valid, from the followed publisher, for this tick, no arming due (``_screen``):
             # what follows below would only confirm it, then advance.

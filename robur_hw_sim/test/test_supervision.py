@@ -219,13 +219,12 @@ def command_node(ros_context, name):
 
 
 def test_the_usual_command_path_equals_the_general_one(ros_context):
-    """Nodes fed the same commands, read as the usual layout (the screen, compiled; its values
-    from the fields, or as a templated read hands them), or as any other layout (the names an
-    equal list, not the node's own: parsed): the
+    """Two nodes fed the same commands, one read as the usual layout (the screen, compiled),
+    the other as any other layout (the names an equal list, not the node's own: parsed): the
     same counters, ticks, arming, faults and plant state after every command, through NaNs,
     out-of-range values, stale and future stamps, a foreign publisher, a trip, and encoder
     noise (a plant not live)."""
-    nodes = [command_node(ros_context, f'hw_sim_{k}') for k in range(3)]
+    nodes = [command_node(ros_context, f'hw_sim_{k}') for k in range(2)]
     rng = random.Random(4)
     gids = [b'a' * 16, b'b' * 16]
     calls, flat = [], nodes[0].supervisor.command_values
@@ -248,12 +247,11 @@ def test_the_usual_command_path_equals_the_general_one(ros_context):
                 for node in nodes:
                     node.supervisor.inject(0, Injection.ENCODER_NOISE if k == 300
                                            else Injection.CLEAR, 1e-4)
-            for node, names in zip(nodes, (_MOTOR_NAMES, list(MOTORS), _MOTOR_NAMES)):
+            for node, names in zip(nodes, (_MOTOR_NAMES, list(MOTORS))):
                 node._on_command(JointStateFields(stamp, names, values[:4], values[4:8],
-                                                  values[8:]), gid,
-                                 values if node is nodes[2] else None)  # (a templated read)
-            a, b, c = (node_reading(node) for node in nodes)
-            assert a == b == c, k
+                                                  values[8:]), gid)
+            a, b = (node_reading(node) for node in nodes)
+            assert a == b, k
         assert nodes[0].counters['rejected_commands'] > 0
         assert nodes[0].counters['rejected_out_of_range'] > 0
         assert nodes[0].counters['stale_commands'] > 0 and nodes[0].tick > 200

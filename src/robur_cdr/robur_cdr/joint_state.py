@@ -7,9 +7,8 @@ field's setter checks) costs about 11 µs, reading the five fields with ``struct
 third of that. Both nodes read here, so neither depends on the other. Little-endian plain CDR, as the ROS 2 middlewares
 write it: a 4-byte encapsulation header, then each value aligned to its size from the end of
 that header. Anything else (big-endian, a truncated or inconsistent buffer) gives None, and
-the caller deserializes the message the ordinary way. ``JointStateReader`` is the same
-reader with a fast path for the one layout a publisher sends every tick (its bytes matched
-against a template, the doubles unpacked with one precompiled ``struct``).
+the caller deserializes the message the ordinary way. ``UsualReader`` is the same reader with
+one ``struct`` read for the layouts the nodes send every tick.
 """
 import struct
 from typing import NamedTuple
@@ -89,80 +88,6 @@ def read_joint_state(raw, usual_names):
     return JointStateFields(sec * NS + nanosec, names, *values)
 
 
-class JointStateReader:
-    """``read_joint_state(raw, usual_names)``, the same result for every input, faster for the
-    usual layout: an empty frame_id, ``usual_names``, and value counts among ``counts``
-    ((position, velocity, effort) per layout; default n, n and 0 or n, with n names).
-
-    Each layout is a template: its length, its bytes that never vary (the encapsulation's
-    first two, the frame_id, the names, the counts), read by one precompiled ``struct``, and
-    one more for the stamp and the doubles; both skip the padding, as the reader does, and
-    what follows the last value. A buffer of a template's length (up to 7 bytes more) whose
-    fixed bytes match is read by that struct; any other goes to ``read_joint_state``.
-    """
-
-    def __init__(self, usual_names, counts=None):
-        self.usual_names = usual_names
-        n = len(usual_names)
-        self._layouts = {}
-        for layout in counts or ((n, n, 0), (n, n, n)):
-            size, template = _template(usual_names, layout)
-            for extra in range(8):      # (serializers pad the end, up to an 8-byte multiple)
-                self._layouts.setdefault(size + extra, []).append(template)
-
-    def __call__(self, raw):
-        return self.read(raw)[0]
-
-    def read(self, raw):
-        """(``JointStateFields`` or None, as ``__call__``; the doubles (position, velocity,
-        effort) in one tuple when ``raw`` has a template's layout, else None)."""
-        for fixed_unpack, fixed, values_unpack, a, b in self._layouts.get(len(raw), ()):
-            if fixed_unpack(raw) == fixed:
-                v = values_unpack(raw)
-                return JointStateFields(v[0] * NS + v[1], self.usual_names, v[2:a], v[a:b],
-                                        v[b:]), v[2:]
-        return read_joint_state(raw, self.usual_names), None
-
-
-def _template(names, counts):
-    """(length, (unpack of the fixed bytes, their values, unpack of the stamp and doubles,
-    end index of the positions, of the velocities)) of the CDR bytes of a JointState with an
-    empty frame_id, ``names`` and ``counts`` (position, velocity, effort) doubles."""
-    segments = [('fixed', _CDR_LE), ('skip', 2), ('values', 'iI', 8),
-                ('fixed', _U32.pack(1) + b'\x00')]       # frame_id '': length 1, terminator
-    off = 17
-
-    def pad(size):
-        n = -(off - 4) % size
-        if n:
-            segments.append(('skip', n))
-        return off + n
-
-    off = pad(4)
-    segments.append(('fixed', _encoded_names(names)))     # (4-aligned at its end)
-    off += len(segments[-1][1])
-    for count in counts:
-        off = pad(4)
-        segments.append(('fixed', _U32.pack(count)))
-        off += 4
-        if count:
-            off = pad(8)
-            segments.append(('values', f'{count}d', 8 * count))
-            off += 8 * count
-    fixed_format, values_format, fixed = '<', '<', []
-    for kind, *what in segments:
-        size = len(what[0]) if kind == 'fixed' else what[-1]
-        if kind == 'fixed':
-            fixed_format += f'{size}s'
-            fixed.append(what[0])
-        else:
-            fixed_format += f'{size}x'
-        values_format += what[0] if kind == 'values' else f'{size}x'
-    a = 2 + counts[0]
-    return off, (struct.Struct(fixed_format).unpack_from, tuple(fixed),
-                 struct.Struct(values_format).unpack_from, a, a + counts[1])
-
-
 def _align(off, size):
     """``off`` rounded up to ``size`` from the end of the encapsulation header."""
     return off + (-(off - 4) % size)
@@ -195,9 +120,10 @@ def _names_bytes(names):
 
 
 class UsualReader:
-    """``read_joint_state(raw, names)``, one ``struct`` read when the bytes have the layout of
-    the usual message: an empty frame_id, ``names``, and as many positions, velocities and
-    efforts (hw_sim's /joint_states); any other message is read by ``read_joint_state``."""
+    """``read_joint_state(raw, names)``, one ``struct`` read when the bytes have a usual layout:
+    an empty frame_id, ``names``, as many positions and velocities, and as many efforts
+    (hw_sim's /joint_states, a command with torques) or none (the controller's
+    /motor_commands); any other message is read by ``read_joint_state``."""
 
     def __init__(self, names):
         if not names:
@@ -208,24 +134,30 @@ class UsualReader:
         spelled = _names_bytes(names)
         self._names = int.from_bytes(spelled, 'little')
         self._mask = int.from_bytes(_names_mask(names), 'little')
-        off, fmt = 20 + len(spelled), '<'
-        self._at = off
-        for _ in range(3):                                 # count, padding to 8, n doubles
-            pad = -off % 8      # (off + 4, after the count, from the end of the header)
-            fmt += f'I{pad}x{n}d'
-            off += 4 + pad + 8 * n
-        self._values = struct.Struct(fmt)
-        self._end = off
+        self._at = 20 + len(spelled)
+        # (struct of the counts and doubles, least length, the counts' indices, their values)
+        self._layouts = [self._layout(n, n, n), self._layout(n, n, 0)]
+
+    def _layout(self, *counts):
+        off, fmt, at = self._at, '<', []
+        for count in counts:        # count, then (if any) padding to 8 and the doubles
+            pad = -off % 8 if count else 0  # (off + 4, after the count, from the header's end)
+            at.append(len(at) + sum(counts[:len(at)]))
+            fmt += f'I{pad}x{count}d' if count else 'I'
+            off += 4 + pad + 8 * count
+        return struct.Struct(fmt), off, tuple(at), counts
 
     def read(self, raw):
         """``JointStateFields`` of ``raw``, or None as ``read_joint_state`` gives it."""
-        if (raw[:2] != _CDR_LE or raw[12:17] != self._frame or len(raw) < self._end
+        if (raw[:2] != _CDR_LE or raw[12:17] != self._frame
                 or int.from_bytes(raw[20:self._at], 'little') & self._mask != self._names):
             return read_joint_state(raw, self.names)
-        values = self._values.unpack_from(raw, self._at)
-        n = len(self.names)
-        if values[0] != n or values[n + 1] != n or values[2 * n + 2] != n:
-            return read_joint_state(raw, self.names)
-        sec, nanosec = _STAMP.unpack_from(raw, 4)
-        return JointStateFields(sec * NS + nanosec, self.names, values[1:n + 1],
-                                values[n + 2:2 * n + 2], values[2 * n + 3:])
+        size = len(raw)
+        for values, end, (a, b, c), counts in self._layouts:
+            if size >= end:
+                v = values.unpack_from(raw, self._at)
+                if (v[a], v[b], v[c]) == counts:
+                    sec, nanosec = _STAMP.unpack_from(raw, 4)
+                    return JointStateFields(sec * NS + nanosec, self.names, v[1:b], v[b + 1:c],
+                                            v[c + 1:])
+        return read_joint_state(raw, self.names)

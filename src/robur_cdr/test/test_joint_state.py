@@ -5,7 +5,7 @@ import random
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
-from robur_cdr.joint_state import JointStateFields, JointStateReader, read_joint_state
+from robur_cdr.joint_state import JointStateFields, read_joint_state
 
 USUAL = ['motor_1', 'motor_2', 'motor_3', 'motor_4']
 
@@ -123,12 +123,20 @@ def usual_message(rng):
     return msg
 
 
-def test_the_template_reader_equals_the_reader_on_every_input():
-    """``JointStateReader``: the fields ``read_joint_state`` gives (or None), for the usual
-    layout, others, and the usual bytes truncated, extended, or with one byte changed."""
+def test_the_usual_reader_equals_the_reader_on_commands_and_their_corruptions(monkeypatch):
+    """``UsualReader`` on commands (the usual layouts, with and without efforts, now and then
+    one field off them), and on them truncated, extended, or with one byte changed: the fields
+    ``read_joint_state`` gives (or None); most usual ones in its one struct read."""
+    from robur_cdr import joint_state
     rng = random.Random(5)
-    reader = JointStateReader(USUAL)
-    fast = 0
+    reader = joint_state.UsualReader(USUAL)
+    fallbacks = []
+
+    def general(raw, names):
+        fallbacks.append(raw)
+        return read_joint_state(raw, names)
+    monkeypatch.setattr(joint_state, 'read_joint_state', general)
+    usual = 0
     for i in range(300):
         raw = serialize_message(usual_message(rng) if i % 3 else random_message(rng))
         variants = [raw, raw + bytes(rng.randrange(1, 12)), raw[:rng.randrange(len(raw))]]
@@ -136,32 +144,24 @@ def test_the_template_reader_equals_the_reader_on_every_input():
             k = rng.randrange(len(raw))
             variants.append(raw[:k] + bytes([rng.randrange(256)]) + raw[k + 1:])
         for data in variants:
-            got, want = reader(data), read_joint_state(data, USUAL)
+            got, want = reader.read(data), read_joint_state(data, USUAL)
             assert (got is None) == (want is None)
             if got is not None:
-                assert key(got) == key(want) and (got.name is USUAL) == (want.name is USUAL)
+                assert key(got) == key(want)
                 assert all(type(getattr(got, f)) is tuple for f in ('position', 'velocity',
                                                                      'effort'))
-            fields, values = reader.read(data)
-            assert values is None or (fields.name is USUAL and same(
-                values, fields.position + fields.velocity + fields.effort))
-        assert (reader.read(raw)[1] is not None) == templated(reader, raw)
-        fast += templated(reader, raw)
-    assert fast > 100       # (the usual layouts, 5 in 8 of the 200 commands, through a template)
+        fallbacks.clear()
+        reader.read(raw)
+        usual += not fallbacks
+    assert usual > 100      # (the usual layouts, 5 in 8 of the 200 commands, in one read)
 
 
-def templated(reader, raw):
-    """Whether ``reader`` reads ``raw`` through one of its templates."""
-    return any(fixed_unpack(raw) == fixed for fixed_unpack, fixed, *_ in
-               reader._layouts.get(len(raw), ()))
-
-
-def test_the_templates_are_the_layouts_a_serializer_writes():
-    """Every usual layout's bytes are read by its template (not by the fallback)."""
-    reader = JointStateReader(USUAL)
+def test_the_usual_reader_reads_a_command_with_or_without_efforts_in_one_read(monkeypatch):
+    from robur_cdr import joint_state
+    reader = joint_state.UsualReader(USUAL)
+    monkeypatch.setattr(joint_state, 'read_joint_state', None)    # one struct read, no other
     for effort in ([], [1.0, 2.0, 3.0, 4.0]):
         msg = JointState(name=list(USUAL), position=[0.5] * 4, velocity=[-1.5] * 4,
                          effort=effort)
-        raw = serialize_message(msg)
-        assert templated(reader, raw)
-        assert reader(raw) == (0, USUAL, (0.5,) * 4, (-1.5,) * 4, tuple(effort))
+        got = reader.read(serialize_message(msg))
+        assert got == (0, USUAL, (0.5,) * 4, (-1.5,) * 4, tuple(effort)) and got.name is USUAL
