@@ -51,8 +51,10 @@ PLANT_SECONDS = 2.0
 LOCKSTEP_WALL = 4.0
 LOOP_WALL = 2.0     # each round of the closed loop and of its skeletons
 ROUNDS = 3
-# The closed loop arms at tick 200 and blends into the trajectory over 0.5 s (the controller's
-# start_blend_time): steady flight from tick 800 on.
+# The closed loop arms at tick 200 (hw_sim's arm_time), then the launch ramps the flight
+# speed up over 0.5 s while the controller blends into the trajectory (its start_blend_time):
+# steady flight from tick 800 on.
+ARM_TIME = 0.2
 STEADY_TICK = 800
 PINGPONG_WALL = 2.0
 PHI_F = float(G.phase_for_amplitude(math.radians(17.5)))
@@ -231,7 +233,9 @@ def closed_loop(acc=None, wall_time=LOOP_WALL):
     executor = EventsExecutor(context=context)
     sim_param = [Parameter('use_sim_time', value=True)]
     try:
-        nodes = [HwSimNode(context=context),
+        # Armed by hw_sim itself at t = 0.2 s (``arm_time``), which starts the launch ramp.
+        nodes = [HwSimNode(context=context, parameter_overrides=[Parameter('arm_time',
+                                                                           value=ARM_TIME)]),
                  TrajectoryGeneratorNode(context=context, parameter_overrides=sim_param),
                  ControllerNode(context=context, parameter_overrides=sim_param)]
     except Exception as exc:   # another package's start-up: report, do not crash the bench
@@ -242,8 +246,6 @@ def closed_loop(acc=None, wall_time=LOOP_WALL):
         _instrument(nodes, acc, [])
     for n in nodes:
         executor.add_node(n)
-    spin_until(executor, lambda: sim.tick >= 200, 10.0)
-    sim.supervisor.arm(True, sim.plant.t)
     spin_until(executor, lambda: sim.tick >= STEADY_TICK, 30.0)
     if acc is not None:
         acc.clear()

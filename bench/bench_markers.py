@@ -49,7 +49,8 @@ def closed_loop_rtf(markers: bool):
     rclpy.init(context=context)
     executor = EventsExecutor(context=context)
     sim_param = [Parameter('use_sim_time', value=True)]
-    nodes = [HwSimNode(context=context),
+    # Armed by hw_sim itself at t = 0.2 s (``arm_time``), which starts the launch ramp.
+    nodes = [HwSimNode(context=context, parameter_overrides=[Parameter('arm_time', value=0.2)]),
              TrajectoryGeneratorNode(context=context, parameter_overrides=sim_param),
              ControllerNode(context=context, parameter_overrides=sim_param)]
     own = [0]
@@ -62,8 +63,6 @@ def closed_loop_rtf(markers: bool):
     sim = nodes[0]
     for n in nodes:
         executor.add_node(n)
-    spin_until(executor, lambda: sim.tick >= 200, 10.0)
-    sim.supervisor.arm(True, sim.plant.t)
     spin_until(executor, lambda: sim.tick >= 300, 10.0)
     t0, k0, cpu0 = time.perf_counter_ns(), sim.tick, time.process_time_ns()
     own[0] = 0

@@ -143,7 +143,10 @@ def test_a_second_controller_mid_flight_is_rejected_reported_and_the_flight_goes
         f = figures(s.log, started, started + 1.5)
         print(f"second controller: {bridge.counters['foreign_commands']} commands rejected, "
               f"peak error {f['di_peak']:.3f}° / {f['sinc_peak']:.3f}°")
-        assert f['di_peak'] <= 0.5 and f['sinc_peak'] <= 0.5, f
+        # (the bus counters say whether late TPDOs, not the lock, made a peak: on a loaded
+        # machine the feedback of a cycle can come late)
+        assert f['di_peak'] <= 0.5 and f['sinc_peak'] <= 0.5, (f, bridge.counters,
+                                                                bridge.bus.counters)
         drives = s.log.status[-1].drives
         assert all(d.armed and d.fault == DriveStatus.FAULT_NONE for d in drives)
 
