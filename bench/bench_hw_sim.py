@@ -285,7 +285,7 @@ def skeleton_rate(fields=False, wire=False):
     """
     import numpy as np
     from rclpy.parameter import Parameter
-    from robur_cdr.joint_state import UsualReader, read_joint_state
+    from robur_cdr.joint_state import UsualReader
     from robur_control.messages import (motor_command, window_from_msg, window_from_points,
                                         window_to_msg)
     from robur_control.wire import (CommandWriter, TrajectoryWriter, WingStateWriter,
@@ -350,7 +350,7 @@ def skeleton_rate(fields=False, wire=False):
     if wire:
         command_writer, state_writer, window_writer = (CommandWriter(MOTORS), WingStateWriter(),
                                                        TrajectoryWriter())
-        joint_reader, motor_names = UsualReader(list(joints.name)), list(MOTORS)
+        joint_reader, command_reader = UsualReader(list(joints.name)), UsualReader(list(MOTORS))
         row = mechanism + (1.0, False, False, False)
 
         def control_raw(raw):
@@ -360,8 +360,7 @@ def skeleton_rate(fields=False, wire=False):
             pubs['wing'].publish(state_writer.write(f.stamp_ns, 'redundant', row, row))
 
         sim.create_subscription(JointState, '/motor_commands',
-                                lambda raw: advance(read_joint_state(raw, motor_names)), 10,
-                                raw=True)
+                                lambda raw: advance(command_reader.read(raw)), 10, raw=True)
         ctl.create_subscription(JointState, '/joint_states', control_raw, 10, raw=True)
         ctl.create_subscription(JointTrajectory, '/wing/trajectory',
                                 lambda raw: window_from_points(*read_trajectory(raw)), 10,
