@@ -7,8 +7,8 @@ panel or RViz. Input: the measured motor angles u1..u4 of ``/drives/status`` (fr
 
 Cost on the 1 kHz loop: the input is the 100 Hz drive telemetry, not the 1 kHz /joint_states,
 whose subscription would run a callback every tick. The subscription is raw (bytes, best
-effort, depth 1) and reads only the header stamp of each sample; a sample is deserialised and
-drawn when its stamp reaches the next due time (``rate`` per second of the stamps' clock: the
+effort, depth 1) and reads only the header stamp of each sample; a sample's drive positions are
+read (``robur_cdr.drives_status``) and drawn when its stamp reaches the next due time (``rate`` per second of the stamps' clock: the
 publisher's node time, sim time in lockstep; at most the telemetry's rate), so no clock callback
 or ROS-time timer runs at all. The marker message is written by `MarkerWriter` (numbers into a
 serialised template) and published as bytes; ϕ is solved from the last drawn one.
@@ -21,6 +21,7 @@ from rclpy.serialization import deserialize_message
 from robur_msgs.msg import DrivesStatus
 from visualization_msgs.msg import MarkerArray
 
+from robur_cdr.drives_status import read_drive_positions
 from robur_kinematics import DEFAULT_GEOMETRY, Geometry
 from robur_kinematics.gears import MODES
 from robur_control.markers import NS, MarkerWriter, Scene, inputs_from_motors
@@ -80,12 +81,16 @@ class WingMarkersNode(Node):
             return
         # Due, first, or the clock went back (a restarted simulation): draw, then next due.
         self.due_ns = stamp + self.period_ns
-        self._draw(stamp, deserialize_message(data, DrivesStatus))
+        positions = read_drive_positions(data)
+        if positions is None:       # (not plain little-endian CDR: the ordinary way)
+            positions = {d.name: d.position
+                         for d in deserialize_message(data, DrivesStatus).drives}
+        self._draw(stamp, positions)
 
-    def _draw(self, stamp, msg):
+    def _draw(self, stamp, positions):
+        """Markers of the drives' ``positions`` ({name: rad}) at ``stamp``."""
         try:
-            by_name = {d.name: d.position for d in msg.drives}
-            u = [by_name[m] for m in MOTORS]
+            u = [positions[m] for m in MOTORS]
             front = inputs_from_motors(self.geometry, u[0], u[1], self.phi[0])
             rear = inputs_from_motors(self.geometry, u[2], u[3], self.phi[1])
             self.pub.publish(self.writer.write(stamp, front, rear))

@@ -1,1 +1,2 @@
-"""Serialized (CDR) messages of the ROBUR 1 kHz path read without rclpy (``joint_state``)."""
+"""Serialized (CDR) messages of the ROBUR lockstep path read without rclpy (``joint_state``,
+``drives_status``)."""
