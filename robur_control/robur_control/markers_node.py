@@ -75,7 +75,11 @@ class WingMarkersNode(Node):
 
     def _on_raw(self, data):
         # CDR: 4-byte encapsulation (byte 1: 1 = little endian), then header.stamp sec, nanosec.
-        sec, nsec = struct.unpack_from('<iI' if data[1] else '>iI', data, 4)
+        try:
+            sec, nsec = struct.unpack_from('<iI' if data[1] else '>iI', data, 4)
+        except (struct.error, IndexError):
+            self._reject(f'a sample of {len(data)} bytes has no stamp')
+            return
         stamp = sec * NS + nsec
         if self.due_ns is not None and self.due_ns - self.period_ns <= stamp < self.due_ns:
             return
@@ -83,8 +87,12 @@ class WingMarkersNode(Node):
         self.due_ns = stamp + self.period_ns
         positions = read_drive_positions(data)
         if positions is None:       # (not plain little-endian CDR: the ordinary way)
-            positions = {d.name: d.position
-                         for d in deserialize_message(data, DrivesStatus).drives}
+            try:
+                positions = {d.name: d.position
+                             for d in deserialize_message(data, DrivesStatus).drives}
+            except RuntimeError as error:   # (rclpy's RMWError: bytes that are no DrivesStatus)
+                self._reject(f'undecodable sample: {error}')
+                return
         self._draw(stamp, positions)
 
     def _draw(self, stamp, positions):
@@ -96,11 +104,15 @@ class WingMarkersNode(Node):
             self.pub.publish(self.writer.write(stamp, front, rear))
             self.phi = [front[1], rear[1]]
             self.published += 1
-        except (ValueError, KeyError) as error:
-            self.rejected += 1   # missing motors, unreachable or non-finite angles
-            self.phi = [None, None]
-            self.get_logger().warning(f'no markers for this sample: {error}',
-                                      throttle_duration_sec=5.0)
+        except (ValueError, KeyError) as error:   # missing motors, unreachable or non-finite
+            self._reject(error)
+
+    def _reject(self, reason):
+        """No markers for this sample: counted, logged at a limited rate; ϕ solved afresh."""
+        self.rejected += 1
+        self.phi = [None, None]
+        self.get_logger().warning(f'no markers for this sample: {reason}',
+                                  throttle_duration_sec=5.0)
 
 
 def main(argv=None):

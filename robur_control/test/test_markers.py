@@ -81,6 +81,24 @@ def test_node_draws_at_its_rate_of_the_sample_stamps_and_counts_bad_samples(
     assert spin_until(events_executor, lambda: node.published == len(stamps) + 1)
 
 
+def test_bytes_that_are_no_drives_status_are_counted_not_a_crash(ros_context):
+    """A sample too short for a stamp, or whose bytes neither reader can place: rejected and
+    counted; the next good sample is drawn."""
+    node = WingMarkersNode(context=ros_context)
+    alpha, phi = 0.0, 0.5
+    u = [*DEFAULT_GEOMETRY.motor_angles(alpha, phi), *DEFAULT_GEOMETRY.motor_angles(alpha, phi)]
+    good = serialize_message(_status(0, u))
+    for k, bad in enumerate((b'', b'\x00\x01\x00', b'\x00\x01\x00\x00' + b'\xff' * 40,
+                             good[:40])):
+        node.due_ns = None
+        node._on_raw(bad)
+        assert node.rejected == k + 1 and node.published == 0
+    node.due_ns = None
+    node._on_raw(good)
+    assert node.published == 1 and node.rejected == 4
+    node.destroy_node()
+
+
 @pytest.mark.parametrize('name,value,named', [('geometry.b', 0.05, 'geometry: .*b < a'),
                                               ('incidence_gear_mode', 'belt', 'incidence_gear'),
                                               ('frame_id', '', 'frame_id'),
