@@ -15,6 +15,7 @@ import struct
 
 import numpy as np
 from rclpy.serialization import serialize_message
+from robur_cdr.primitives import U32, align, read_string
 from robur_msgs.msg import MechanismState, WingState
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
@@ -23,7 +24,6 @@ from robur_control.controller_core import MECHANISM_FIELDS
 from robur_control.window import JOINTS, NS, wire_offsets
 
 _STAMP = struct.Struct('<iI')       # header.stamp, right after the 4-byte encapsulation
-_U32 = struct.Struct('<I')
 _SEC, _NANOSEC = 0x5EC0ED00, 0x0DDBA11
 _MECHANISM = struct.Struct('<15d3?')     # MechanismState after its name: 15 float64, 3 bool
 
@@ -183,15 +183,6 @@ def _cached_layout(at, n, k):
     return _LAYOUTS[at, n, k]
 
 
-def _string(raw, at):
-    """(the string at the 4-aligned ``at``, the 4-aligned offset after it)."""
-    (size,) = _U32.unpack_from(raw, at)
-    if size < 1 or at + 4 + size > len(raw):
-        raise ValueError('string beyond the buffer')
-    end = at + 4 + size
-    return raw[at + 4:end - 1].decode(), end + -end % 4
-
-
 def read_trajectory(raw):
     """(start ns, joint names, times, positions, velocities, accelerations) of a serialised
     JointTrajectory whose points carry a position, a velocity and an acceleration per joint
@@ -202,13 +193,14 @@ def read_trajectory(raw):
         if raw[:2] != b'\x00\x01':
             return None
         sec, nanosec = _STAMP.unpack_from(raw, 4)
-        at = _string(raw, 12)[1]                                # past frame_id
-        (count,) = _U32.unpack_from(raw, at)
+        at = align(read_string(raw, 12)[1], 4)                 # past frame_id
+        (count,) = U32.unpack_from(raw, at)
         names, at = [], at + 4
         for _ in range(min(count, len(JOINTS) + 1)):
-            name, at = _string(raw, at)
+            name, at = read_string(raw, at)
             names.append(name)
-        (n,) = _U32.unpack_from(raw, at)
+        at = align(at, 4)
+        (n,) = U32.unpack_from(raw, at)
     except (struct.error, UnicodeDecodeError, ValueError):
         return None
     k = len(names)

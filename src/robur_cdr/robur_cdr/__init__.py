@@ -1,2 +1,2 @@
 """Serialized (CDR) messages of the ROBUR lockstep path read without rclpy (``joint_state``,
-``drives_status``)."""
+``drives_status``, over the shared ``primitives``)."""

@@ -4,17 +4,16 @@ hw_sim's /motor_commands subscription and the controller's /joint_states subscri
 (the 1 kHz lockstep path); building a JointState message from the bytes
 (``rclpy.serialization.deserialize_message``: the message, its header and stamp objects, each
 field's setter checks) costs about 11 µs, reading the five fields with ``struct`` about a
-third of that. Both nodes read here, so neither depends on the other. Little-endian plain CDR, as the ROS 2 middlewares
-write it: a 4-byte encapsulation header, then each value aligned to its size from the end of
-that header. Anything else (big-endian, a truncated or inconsistent buffer) gives None, and
-the caller deserializes the message the ordinary way. ``UsualReader`` is the same reader with
+third of that. Both nodes read here, so neither depends on the other. Plain little-endian
+CDR (``robur_cdr.primitives``); anything else (big-endian, a truncated or inconsistent buffer)
+gives None, and the caller deserializes the message the ordinary way. ``UsualReader`` is the same reader with
 one ``struct`` read for the layouts the nodes send every tick.
 """
 import struct
 from typing import NamedTuple
 
-_CDR_LE = b'\x00\x01'
-_U32 = struct.Struct('<I')
+from robur_cdr.primitives import CDR_LE, U32, align, read_string
+
 _STAMP = struct.Struct('<iI')
 NS = 1_000_000_000
 
@@ -38,10 +37,10 @@ class JointStateFields(NamedTuple):
 
 def _encoded_names(names):
     """The CDR bytes of a sequence<string>, from its count on (offset 4-aligned)."""
-    out = _U32.pack(len(names))
+    out = U32.pack(len(names))
     for name in names:
         data = name.encode() + b'\x00'
-        out += _U32.pack(len(data)) + data
+        out += U32.pack(len(data)) + data
         out += b'\x00' * (-len(out) % 4)
     return out
 
@@ -59,12 +58,12 @@ def read_joint_state(raw, usual_names):
     """``JointStateFields`` of the serialized JointState ``raw``, or None (not plain little-endian
     CDR, or not a whole message). ``usual_names``: the name list most messages carry; when
     the bytes spell it, that very list is the result's ``name`` (no decoding)."""
-    if raw[:2] != _CDR_LE:
+    if raw[:2] != CDR_LE:
         return None
     try:
         sec, nanosec = _STAMP.unpack_from(raw, 4)
-        (n,) = _U32.unpack_from(raw, 12)
-        off = _align(16 + n, 4)                     # past frame_id
+        (n,) = U32.unpack_from(raw, 12)
+        off = align(16 + n, 4)                     # past frame_id
         usual = _names_bytes(usual_names)
         if raw[off:off + len(usual)] == usual:
             names, off = usual_names, off + len(usual)
@@ -72,11 +71,11 @@ def read_joint_state(raw, usual_names):
             names, off = _read_names(raw, off)
         values = []
         for _ in range(3):
-            off = _align(off, 4)
-            (count,) = _U32.unpack_from(raw, off)
+            off = align(off, 4)
+            (count,) = U32.unpack_from(raw, off)
             off += 4
             if count:
-                off = _align(off, 8)
+                off = align(off, 8)
                 values.append(struct.unpack_from(f'<{count}d', raw, off))
                 off += 8 * count
             else:
@@ -88,24 +87,15 @@ def read_joint_state(raw, usual_names):
     return JointStateFields(sec * NS + nanosec, names, *values)
 
 
-def _align(off, size):
-    """``off`` rounded up to ``size`` from the end of the encapsulation header."""
-    return off + (-(off - 4) % size)
-
-
 def _read_names(raw, off):
-    (count,) = _U32.unpack_from(raw, off)
+    (count,) = U32.unpack_from(raw, off)
     off += 4
     if count > len(raw):
         raise ValueError('name count beyond the buffer')
     names = []
     for _ in range(count):
-        off = _align(off, 4)
-        (n,) = _U32.unpack_from(raw, off)
-        if n < 1 or off + 4 + n > len(raw):
-            raise ValueError('string beyond the buffer')
-        names.append(raw[off + 4:off + 3 + n].decode())
-        off += 4 + n
+        name, off = read_string(raw, off)
+        names.append(name)
     return names, off
 
 
@@ -129,7 +119,7 @@ class UsualReader:
         if not names:
             raise ValueError('UsualReader: no names (empty arrays are not padded)')
         self.names, n = names, len(names)
-        self._frame = _U32.pack(1) + b'\x00'               # frame_id '' (then 3 bytes padding)
+        self._frame = U32.pack(1) + b'\x00'               # frame_id '' (then 3 bytes padding)
         # The names' bytes as an integer, their padding (unspecified bytes) masked out.
         spelled = _names_bytes(names)
         self._names = int.from_bytes(spelled, 'little')
@@ -149,7 +139,7 @@ class UsualReader:
 
     def read(self, raw):
         """``JointStateFields`` of ``raw``, or None as ``read_joint_state`` gives it."""
-        if (raw[:2] != _CDR_LE or raw[12:17] != self._frame
+        if (raw[:2] != CDR_LE or raw[12:17] != self._frame
                 or int.from_bytes(raw[20:self._at], 'little') & self._mask != self._names):
             return read_joint_state(raw, self.names)
         size = len(raw)
