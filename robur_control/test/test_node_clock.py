@@ -10,13 +10,19 @@ from robur_control.node_clock import NodeClockPeriodic
 MS = 1_000_000
 
 
-def test_under_sim_time_it_fires_once_per_period_skips_missed_ones_and_follows_a_reset(
-        events_executor, node_factory):
-    node = node_factory('periodic', parameter_overrides=[Parameter('use_sim_time', value=True)])
-    source = node_factory('clock_source')
+def _sim_time_node(events_executor, node_factory, name):
+    """(a sim-time node, a /clock publisher of another node), both spun by the executor."""
+    node = node_factory(name, parameter_overrides=[Parameter('use_sim_time', value=True)])
+    source = node_factory(f'{name}_clock_source')
     clock = source.create_publisher(Clock, '/clock', 10)
     for n in (node, source):
         events_executor.add_node(n)
+    return node, clock
+
+
+def test_under_sim_time_it_fires_once_per_period_skips_missed_ones_and_follows_a_reset(
+        events_executor, node_factory):
+    node, clock = _sim_time_node(events_executor, node_factory, 'periodic')
     calls = []
     periodic = NodeClockPeriodic(node, 0.05, lambda: calls.append(node.get_clock().now()
                                                                   .nanoseconds), sim_time=True)
@@ -43,11 +49,7 @@ def test_under_sim_time_it_fires_once_per_period_skips_missed_ones_and_follows_a
 
 def test_added_periodic_work_shares_the_clock_hook_each_on_its_own_period(events_executor,
                                                                           node_factory):
-    node = node_factory('periodic2', parameter_overrides=[Parameter('use_sim_time', value=True)])
-    source = node_factory('clock_source2')
-    clock = source.create_publisher(Clock, '/clock', 10)
-    for n in (node, source):
-        events_executor.add_node(n)
+    node, clock = _sim_time_node(events_executor, node_factory, 'periodic2')
     calls = []
     periodic = NodeClockPeriodic(node, 0.05, lambda: calls.append(('a', node.get_clock().now()
                                                                    .nanoseconds)), sim_time=True)
